@@ -1,0 +1,241 @@
+#include "toolframe/core/json.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+
+namespace toolframe {
+using nlohmann::json;
+
+std::string JsonPointerAppend(const std::string& pointer, std::string_view token) {
+  std::string out = pointer + "/";
+  for (char c : token) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// Tracks the JSON pointer of the current position during SAX-style parsing so that duplicate keys
+// can be reported where they are.
+struct DuplicateKeyTracker {
+  struct Level {
+    bool is_object = false;
+    std::set<std::string> keys;
+    std::string current;  // object: last key; array: index of the next element
+    long next_index = 0;
+  };
+  std::vector<Level> stack;
+  std::string duplicate_pointer;
+  std::string duplicate_key;
+
+  // Pointer of the container at depth `levels` (the first `levels` entries of the stack).
+  std::string Pointer(std::size_t levels) const {
+    std::string p;
+    for (std::size_t i = 0; i < levels; ++i) p = JsonPointerAppend(p, stack[i].current);
+    return p;
+  }
+  // A value (scalar or container) starts inside the innermost container.
+  void OnValueStart() {
+    if (!stack.empty() && !stack.back().is_object) {
+      stack.back().current = std::to_string(stack.back().next_index++);
+    }
+  }
+};
+
+}  // namespace
+
+json ParseJsonStrict(std::string_view text, const std::string& file) {
+  bool only_space = true;
+  for (char c : text) {
+    if (c != ' ' && c != '\n' && c != '\r' && c != '\t') {
+      only_space = false;
+      break;
+    }
+  }
+  if (only_space) throw InputError(file, "", "file is empty (expected a JSON document)");
+
+  DuplicateKeyTracker tracker;
+  json::parser_callback_t callback = [&tracker](int /*depth*/, json::parse_event_t event,
+                                                json& parsed) -> bool {
+    if (!tracker.duplicate_pointer.empty() || !tracker.duplicate_key.empty()) return true;
+    switch (event) {
+      case json::parse_event_t::object_start:
+        tracker.OnValueStart();
+        tracker.stack.push_back({true, {}, "", 0});
+        break;
+      case json::parse_event_t::array_start:
+        tracker.OnValueStart();
+        tracker.stack.push_back({false, {}, "", 0});
+        break;
+      case json::parse_event_t::key: {
+        DuplicateKeyTracker::Level& level = tracker.stack.back();
+        const std::string key = parsed.get<std::string>();
+        const std::string object_pointer = tracker.Pointer(tracker.stack.size() - 1);
+        if (!level.keys.insert(key).second) {
+          tracker.duplicate_pointer = object_pointer.empty() ? "/" : object_pointer;
+          tracker.duplicate_key = key;
+        }
+        level.current = key;
+        break;
+      }
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        tracker.stack.pop_back();
+        break;
+      case json::parse_event_t::value:
+        tracker.OnValueStart();
+        break;
+    }
+    return true;
+  };
+
+  json document;
+  try {
+    document = json::parse(text.begin(), text.end(), callback, /*allow_exceptions=*/true,
+                           /*ignore_comments=*/false);
+  } catch (const json::parse_error& e) {
+    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 3, column 5: ..."
+    std::string what = e.what();
+    const auto pos = what.find("] ");
+    if (pos != std::string::npos) what = what.substr(pos + 2);
+    throw InputError(file, "", "invalid JSON: " + what);
+  }
+  if (!tracker.duplicate_key.empty()) {
+    throw InputError(file, tracker.duplicate_pointer == "/" ? "" : tracker.duplicate_pointer,
+                     "duplicate key \"" + tracker.duplicate_key + "\" in an object");
+  }
+  return document;
+}
+
+json ReadJsonFile(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  const std::string text = ReadFileLimited(path, max_bytes);
+  return ParseJsonStrict(text, path.string());
+}
+
+JsonView::JsonView(const json& node, std::string file, std::string pointer)
+    : node_(&node), file_(std::move(file)), pointer_(std::move(pointer)) {}
+
+void JsonView::Fail(const std::string& reason) const { throw InputError(file_, pointer_, reason); }
+
+std::string JsonView::TypeName() const { return node_->type_name(); }
+
+bool JsonView::IsObject() const { return node_->is_object(); }
+bool JsonView::IsArray() const { return node_->is_array(); }
+bool JsonView::IsNull() const { return node_->is_null(); }
+bool JsonView::Has(std::string_view key) const {
+  return node_->is_object() && node_->contains(key);
+}
+
+JsonView JsonView::At(std::string_view key) const {
+  if (!node_->is_object()) Fail("expected an object, found " + TypeName());
+  const auto it = node_->find(key);
+  if (it == node_->end()) {
+    throw InputError(file_, JsonPointerAppend(pointer_, key), "missing required key");
+  }
+  return JsonView(*it, file_, JsonPointerAppend(pointer_, key));
+}
+
+std::optional<JsonView> JsonView::Find(std::string_view key) const {
+  if (!node_->is_object()) Fail("expected an object, found " + TypeName());
+  const auto it = node_->find(key);
+  if (it == node_->end()) return std::nullopt;
+  return JsonView(*it, file_, JsonPointerAppend(pointer_, key));
+}
+
+JsonView JsonView::At(std::size_t index) const {
+  if (!node_->is_array()) Fail("expected an array, found " + TypeName());
+  if (index >= node_->size()) Fail("array has no element " + std::to_string(index));
+  return JsonView((*node_)[index], file_, JsonPointerAppend(pointer_, std::to_string(index)));
+}
+
+std::size_t JsonView::Size() const {
+  if (!node_->is_array() && !node_->is_object()) {
+    Fail("expected an array or object, found " + TypeName());
+  }
+  return node_->size();
+}
+
+std::vector<std::string> JsonView::Keys() const {
+  if (!node_->is_object()) Fail("expected an object, found " + TypeName());
+  std::vector<std::string> keys;
+  for (auto it = node_->begin(); it != node_->end(); ++it) keys.push_back(it.key());
+  return keys;
+}
+
+std::string JsonView::String() const {
+  if (!node_->is_string()) Fail("expected a string, found " + TypeName());
+  return node_->get<std::string>();
+}
+
+std::string JsonView::NonEmptyString() const {
+  std::string s = String();
+  if (s.empty()) Fail("must not be an empty string");
+  return s;
+}
+
+bool JsonView::Bool() const {
+  if (!node_->is_boolean()) Fail("expected true or false, found " + TypeName());
+  return node_->get<bool>();
+}
+
+double JsonView::Number() const {
+  if (!node_->is_number()) Fail("expected a number, found " + TypeName());
+  const double v = node_->get<double>();
+  if (!std::isfinite(v)) Fail("number is not finite");
+  return v;
+}
+
+double JsonView::PositiveNumber() const {
+  const double v = Number();
+  if (!(v > 0.0)) Fail("must be > 0, found " + node_->dump());
+  return v;
+}
+
+std::int64_t JsonView::Integer() const {
+  if (node_->is_number_integer()) return node_->get<std::int64_t>();
+  if (node_->is_number_float()) {
+    const double v = node_->get<double>();
+    if (std::isfinite(v) && std::floor(v) == v && std::fabs(v) < 9.0e18) {
+      return static_cast<std::int64_t>(v);
+    }
+  }
+  Fail("expected an integer, found " + (node_->is_number() ? node_->dump() : TypeName()));
+}
+
+std::vector<double> JsonView::Numbers(std::optional<std::size_t> count) const {
+  if (!node_->is_array()) Fail("expected an array of numbers, found " + TypeName());
+  if (count && node_->size() != *count) {
+    Fail("expected " + std::to_string(*count) + " numbers, found " + std::to_string(node_->size()));
+  }
+  std::vector<double> values;
+  values.reserve(node_->size());
+  for (std::size_t i = 0; i < node_->size(); ++i) values.push_back(At(i).Number());
+  return values;
+}
+
+Eigen::Vector3d JsonView::Vector3() const {
+  const std::vector<double> v = Numbers(3);
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Matrix4d JsonView::Matrix4RowMajor() const {
+  const std::vector<double> v = Numbers(16);
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<std::size_t>(4 * r + c)];
+  }
+  return m;
+}
+
+}  // namespace toolframe
