@@ -2,10 +2,10 @@
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+# PCL only for PCD reading (pcl_io); its headers stay inside dataset/cloud.cpp.
+find_package(PCL 1.12 REQUIRED COMPONENTS common io)
 if(NOT TOOLFRAME_FUZZ)
   find_package(CLI11 REQUIRED)
-  # PCL only for PCD reading (pcl_io); its headers stay inside dataset/*.cpp.
-  find_package(PCL 1.12 REQUIRED COMPONENTS common io)
 endif()
 if(TOOLFRAME_BUILD_TESTS AND NOT TOOLFRAME_FUZZ)
   find_package(GTest REQUIRED)

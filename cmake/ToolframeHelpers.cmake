@@ -35,6 +35,7 @@ function(toolframe_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     TOOLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TOOLFRAME_BINARY_DIR="${PROJECT_BINARY_DIR}")
   toolframe_warnings(${name})

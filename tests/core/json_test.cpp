@@ -54,6 +54,12 @@ TEST(ParseJsonStrict, RejectsDuplicateKeysWithPointer) {
   EXPECT_EQ(nested.pointer(), "/frames/1/files");
 }
 
+TEST(ParseJsonStrict, NumberOverflowIsAnInputErrorNotACrash) {
+  // nlohmann reports 1e400 as out_of_range, not parse_error; both must become InputError.
+  const InputError e = CatchInputError([] { ParseJsonStrict("[1e400]", "m.json"); });
+  EXPECT_NE(e.reason().find("overflow"), std::string::npos) << e.what();
+}
+
 TEST(ParseJsonStrict, AcceptsSameKeyInSiblingObjects) {
   const nlohmann::json j = ParseJsonStrict(R"([{"a": 1}, {"a": 2}, [{"a": 3}]])", "m.json");
   EXPECT_EQ(j[2][0]["a"], 3);

@@ -1,1 +1,4 @@
-# filled in by the module's work
+toolframe_add_library(cli
+  SOURCES app.cpp dataset_commands.cpp tool_commands.cpp
+  PUBLIC_DEPS toolframe::core
+  PRIVATE_DEPS toolframe::dataset toolframe::tool CLI11::CLI11 opencv_core)

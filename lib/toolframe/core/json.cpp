@@ -104,8 +104,9 @@ json ParseJsonStrict(std::string_view text, const std::string& file) {
   try {
     document = json::parse(text.begin(), text.end(), callback, /*allow_exceptions=*/true,
                            /*ignore_comments=*/false);
-  } catch (const json::parse_error& e) {
-    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 3, column 5: ..."
+  } catch (const json::exception& e) {
+    // parse_error: "[json.exception.parse_error.101] parse error at line 3, column 5: ...";
+    // out_of_range.406: "number overflow parsing '1e400'" (a number beyond double range).
     std::string what = e.what();
     const auto pos = what.find("] ");
     if (pos != std::string::npos) what = what.substr(pos + 2);

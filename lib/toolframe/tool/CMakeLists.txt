@@ -1,1 +1,1 @@
-# filled in by the module's work
+toolframe_add_library(tool SOURCES tool_file.cpp PUBLIC_DEPS toolframe::core)

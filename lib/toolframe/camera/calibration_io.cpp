@@ -1,0 +1,449 @@
+#include "toolframe/camera/calibration_io.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+#include "toolframe/core/rigid3.h"
+
+namespace toolframe::camera {
+namespace {
+
+// Limits checked on the raw text before OpenCV parses it. OpenCV's YAML parser recurses once per
+// nesting level and overflows the stack on deeply nested input (measured: 100 000 '[' crash
+// OpenCV 4.6), and fails on very long lines. The contract's files nest three levels deep and
+// OpenCV writes lines shorter than 100 characters.
+constexpr std::size_t kMaxLineChars = 4096;
+constexpr int kMaxFlowDepth = 16;                 // open '[' and '{'
+constexpr std::size_t kMaxLinePrefixChars = 256;  // leading spaces and '-' (block nesting)
+
+std::string OneLine(const std::string& text) {
+  std::string out;
+  bool space = false;
+  for (char c : text) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+    if (c == ' ') {
+      if (!space && !out.empty()) out += ' ';
+      space = true;
+    } else {
+      out += c;
+      space = false;
+    }
+  }
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+
+// A one-line reason from an OpenCV exception. Parse errors carry "(LINE): message" in `func`.
+std::string CvReason(const cv::Exception& e) {
+  if (e.code == cv::Error::StsParseError) {
+    const std::string& where = e.func;
+    const std::size_t close = where.find("): ");
+    if (!where.empty() && where.front() == '(' && close != std::string::npos) {
+      return "YAML syntax error at line " + where.substr(1, close - 1) + ": " +
+             OneLine(where.substr(close + 3));
+    }
+    return "YAML syntax error: " + OneLine(where + " " + e.err);
+  }
+  return "OpenCV cannot read it: " + OneLine(e.err + " in " + e.func);
+}
+
+std::string Num(double v) {
+  std::ostringstream out;
+  out.precision(10);
+  out << v;
+  return out.str();
+}
+
+std::optional<std::string> PreScan(std::string_view text) {
+  if (text.empty()) return "file is empty";
+  if (text.find('\0') != std::string_view::npos) return "contains a NUL byte: not a text file";
+  std::string_view body = text;
+  if (body.substr(0, 3) == "\xEF\xBB\xBF") body.remove_prefix(3);  // UTF-8 byte order mark
+  if (body.substr(0, 5) != "%YAML") {
+    return "not an OpenCV FileStorage YAML file: it must begin with %YAML:1.0";
+  }
+  int depth = 0;
+  std::size_t line = 1;
+  std::size_t begin = 0;
+  while (begin <= body.size()) {
+    std::size_t end = body.find('\n', begin);
+    if (end == std::string_view::npos) end = body.size();
+    const std::string_view row = body.substr(begin, end - begin);
+    if (row.size() > kMaxLineChars) {
+      return "line " + std::to_string(line) + " is longer than " + std::to_string(kMaxLineChars) +
+             " characters";
+    }
+    const std::size_t prefix = std::min(row.find_first_not_of(" -"), row.size());
+    if (prefix > kMaxLinePrefixChars) {
+      return "line " + std::to_string(line) + " is nested deeper than " +
+             std::to_string(kMaxLinePrefixChars) + " columns";
+    }
+    for (char c : row) {
+      if (c == '[' || c == '{') {
+        if (++depth > kMaxFlowDepth) {
+          return "line " + std::to_string(line) + " nests more than " +
+                 std::to_string(kMaxFlowDepth) + " levels of [ ] or { }";
+        }
+      } else if ((c == ']' || c == '}') && depth > 0) {
+        --depth;
+      }
+    }
+    begin = end + 1;
+    ++line;
+  }
+  return std::nullopt;
+}
+
+// Reads the keys of one parsed file, naming the key in every error.
+class Reader {
+ public:
+  Reader(std::string_view text, std::string file) : file_(std::move(file)) {
+    if (auto reason = PreScan(text)) Fail("", *reason);
+    try {
+      storage_.open(std::string(text),
+                    cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    } catch (const cv::Exception& e) {
+      Fail("", CvReason(e));
+    } catch (const std::exception& e) {
+      Fail("", std::string("cannot parse: ") + OneLine(e.what()));
+    }
+    if (!storage_.isOpened()) Fail("", "cannot parse as OpenCV FileStorage YAML");
+    root_ = storage_.root();
+    if (!root_.isMap()) Fail("", "the top level must be a map of keys (image_width: ...)");
+    CheckUniqueKeys(root_, "");
+  }
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& reason) const {
+    throw InputError(file_, key, OneLine(reason));
+  }
+
+  // Runs `read` for `key`, turning any OpenCV exception into InputError at that key.
+  template <typename Fn>
+  auto At(const std::string& key, Fn&& read) const {
+    try {
+      return read(Required(key));
+    } catch (const cv::Exception& e) {
+      Fail(key, CvReason(e));
+    }
+  }
+
+  cv::FileNode Find(const std::string& key) const { return root_[key]; }
+
+  cv::FileNode Required(const std::string& key) const {
+    cv::FileNode node = root_[key];
+    if (node.empty()) Fail(key, "missing required key");
+    return node;
+  }
+
+  int Integer(const std::string& key) const {
+    return At(key, [&](const cv::FileNode& node) { return IntegerOf(node, key, key); });
+  }
+
+  Eigen::MatrixXd Matrix(const std::string& key) const {
+    return At(key, [&](const cv::FileNode& node) { return MatrixOf(node, key); });
+  }
+
+  Eigen::Matrix3d Matrix3(const std::string& key, const char* what) const {
+    const Eigen::MatrixXd m = Matrix(key);
+    if (m.rows() != 3 || m.cols() != 3)
+      Fail(key, std::string(what) + " must be 3x3, got " + Shape(m));
+    return m;
+  }
+
+  // K: [fx 0 cx; 0 fy cy; 0 0 1], no skew.
+  void Intrinsics(const std::string& key, PinholeCamera* camera) const {
+    const Eigen::Matrix3d k = Matrix3(key, "the camera matrix");
+    constexpr double kExact = 1e-12;
+    if (std::abs(k(1, 0)) > kExact || std::abs(k(2, 0)) > kExact || std::abs(k(2, 1)) > kExact ||
+        std::abs(k(2, 2) - 1.0) > kExact) {
+      Fail(key, "the camera matrix must have the form [fx 0 cx; 0 fy cy; 0 0 1]; got rows 2-3 [" +
+                    Num(k(1, 0)) + " " + Num(k(1, 1)) + " " + Num(k(1, 2)) + "; " + Num(k(2, 0)) +
+                    " " + Num(k(2, 1)) + " " + Num(k(2, 2)) + "]");
+    }
+    if (std::abs(k(0, 1)) > 1e-9 * std::abs(k(0, 0))) {
+      Fail(key, "skew K(0,1) = " + Num(k(0, 1)) +
+                    " is not supported (cv::projectPoints and cv::stereoCalibrate ignore it)");
+    }
+    camera->fx_px = k(0, 0);
+    camera->fy_px = k(1, 1);
+    camera->cx_px = k(0, 2);
+    camera->cy_px = k(1, 2);
+  }
+
+  std::vector<double> Distortion(const std::string& key) const {
+    const Eigen::MatrixXd m = Matrix(key);
+    if (m.size() == 0) return {};
+    if (m.rows() != 1 && m.cols() != 1) {
+      Fail(key, "distortion must be 1xN or Nx1, got " + Shape(m));
+    }
+    return std::vector<double>(m.data(), m.data() + m.size());
+  }
+
+  Eigen::Vector3d Vector3(const std::string& key) const {
+    const Eigen::MatrixXd m = Matrix(key);
+    if (!((m.rows() == 3 && m.cols() == 1) || (m.rows() == 1 && m.cols() == 3))) {
+      Fail(key, "must be 3x1 or 1x3, got " + Shape(m));
+    }
+    return Eigen::Vector3d(m(0), m(1), m(2));
+  }
+
+  bool OptionalFlag(const std::string& key) const {
+    if (Find(key).empty()) return false;
+    return At(key, [&](const cv::FileNode& node) {
+      if (!node.isInt() || (static_cast<int>(node) != 0 && static_cast<int>(node) != 1)) {
+        Fail(key, "must be 0 or 1");
+      }
+      return static_cast<int>(node) == 1;
+    });
+  }
+
+  const std::string& file() const { return file_; }
+
+ private:
+  static std::string Shape(const Eigen::MatrixXd& m) {
+    return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
+  }
+
+  void CheckUniqueKeys(const cv::FileNode& map, const std::string& key) const {
+    std::set<std::string> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const std::string name = (*it).name();
+      if (!seen.insert(name).second) {
+        Fail(key.empty() ? name : key,
+             key.empty() ? "key given twice" : "key '" + name + "' given twice");
+      }
+    }
+  }
+
+  int IntegerOf(const cv::FileNode& node, const std::string& key, const std::string& what) const {
+    if (node.isInt()) return static_cast<int>(node);
+    if (node.isReal()) {
+      const double v = static_cast<double>(node);
+      if (std::isfinite(v) && v == std::floor(v) && std::abs(v) <= 2147483647.0) {
+        return static_cast<int>(v);
+      }
+    }
+    Fail(key, what + " must be an integer");
+  }
+
+  Eigen::MatrixXd MatrixOf(const cv::FileNode& node, const std::string& key) const {
+    if (!node.isMap()) {
+      Fail(key, "must be an !!opencv-matrix (a map of rows, cols, dt and data)");
+    }
+    CheckUniqueKeys(node, key);
+    for (const char* field : {"rows", "cols", "dt", "data"}) {
+      if (node[field].empty()) Fail(key, std::string("matrix has no '") + field + "'");
+    }
+    constexpr int kMaxSide = 64;  // the largest matrix of the contract is 3x3 or 1x14
+    const int rows = IntegerOf(node["rows"], key, "rows");
+    const int cols = IntegerOf(node["cols"], key, "cols");
+    if (rows < 0 || cols < 0 || rows > kMaxSide || cols > kMaxSide) {
+      Fail(key, "matrix of " + std::to_string(rows) + "x" + std::to_string(cols) +
+                    " is outside 0..64 rows and columns");
+    }
+    const cv::FileNode dt = node["dt"];
+    const std::string type = dt.isString() ? static_cast<std::string>(dt) : std::string();
+    if (type.size() != 1 || std::string("ucwsifd").find(type[0]) == std::string::npos) {
+      Fail(key, "dt must be one channel of type u, c, w, s, i, f or d (OpenCV: d for double)");
+    }
+    const cv::FileNode data = node["data"];
+    if (!data.isSeq()) Fail(key, "data must be a sequence of numbers [ ... ]");
+    const std::size_t count = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+    if (data.size() != count) {
+      Fail(key, "data has " + std::to_string(data.size()) +
+                    " numbers but rows x cols = " + std::to_string(rows) + "x" +
+                    std::to_string(cols) + " needs " + std::to_string(count));
+    }
+    Eigen::MatrixXd m(rows, cols);
+    std::size_t i = 0;
+    for (auto it = data.begin(); it != data.end(); ++it, ++i) {
+      const cv::FileNode e = *it;
+      if (!e.isInt() && !e.isReal()) Fail(key, "data[" + std::to_string(i) + "] is not a number");
+      const double v =
+          e.isInt() ? static_cast<double>(static_cast<int>(e)) : static_cast<double>(e);
+      const Eigen::Index r = static_cast<Eigen::Index>(i) / cols;
+      const Eigen::Index c = static_cast<Eigen::Index>(i) % cols;
+      if (!std::isfinite(v)) {
+        Fail(key, "entry (" + std::to_string(r) + ", " + std::to_string(c) + ") is not finite");
+      }
+      m(r, c) = v;
+    }
+    return m;
+  }
+
+  std::string file_;
+  cv::FileStorage storage_;
+  cv::FileNode root_;
+};
+
+PinholeCamera ReadCamera(const Reader& reader, int width, int height, const std::string& k_key,
+                         const std::string& d_key) {
+  PinholeCamera camera;
+  camera.width_px = width;
+  camera.height_px = height;
+  reader.Intrinsics(k_key, &camera);
+  camera.distortion = reader.Distortion(d_key);
+  return camera;
+}
+
+std::string CameraKey(CameraField field, const std::string& k_key, const std::string& d_key) {
+  switch (field) {
+    case CameraField::kWidth:
+      return "image_width";
+    case CameraField::kHeight:
+      return "image_height";
+    case CameraField::kIntrinsics:
+      return k_key;
+    case CameraField::kDistortion:
+      return d_key;
+  }
+  return "";
+}
+
+std::string StereoKey(StereoField field) {
+  switch (field) {
+    case StereoField::kWidth:
+      return "image_width";
+    case StereoField::kHeight:
+      return "image_height";
+    case StereoField::kLeftIntrinsics:
+      return "K1";
+    case StereoField::kLeftDistortion:
+      return "D1";
+    case StereoField::kRightIntrinsics:
+      return "K2";
+    case StereoField::kRightDistortion:
+      return "D2";
+    case StereoField::kRotation:
+      return "R";
+    case StereoField::kTranslation:
+      return "T";
+  }
+  return "";
+}
+
+cv::Mat ToCv(const Eigen::MatrixXd& m) {
+  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < m.cols(); ++c) {
+      out.at<double>(static_cast<int>(r), static_cast<int>(c)) = m(r, c);
+    }
+  }
+  return out;
+}
+
+cv::Mat DistortionToCv(const std::vector<double>& distortion) {
+  if (distortion.empty()) return cv::Mat::zeros(1, 5, CV_64F);
+  cv::Mat out(1, static_cast<int>(distortion.size()), CV_64F);
+  for (std::size_t i = 0; i < distortion.size(); ++i) {
+    out.at<double>(0, static_cast<int>(i)) = distortion[i];
+  }
+  return out;
+}
+
+template <typename Fn>
+std::string WriteYaml(Fn&& write) {
+  try {
+    cv::FileStorage storage(
+        ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    write(storage);
+    return storage.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error("cannot format calibration YAML: " + OneLine(e.what()));
+  }
+}
+
+}  // namespace
+
+PinholeCamera ParseMonoCalibration(std::string_view text, const std::string& file) {
+  const Reader reader(text, file);
+  const int width = reader.Integer("image_width");
+  const int height = reader.Integer("image_height");
+  PinholeCamera camera = ReadCamera(reader, width, height, "K", "D");
+  if (const std::optional<CameraProblem> problem = FindCameraProblem(camera)) {
+    reader.Fail(CameraKey(problem->field, "K", "D"), problem->reason);
+  }
+  return camera;
+}
+
+StereoCalibration ParseStereoCalibration(std::string_view text, const std::string& file) {
+  const Reader reader(text, file);
+  const int width = reader.Integer("image_width");
+  const int height = reader.Integer("image_height");
+  StereoCalibration calibration;
+  calibration.left = ReadCamera(reader, width, height, "K1", "D1");
+  if (const std::optional<CameraProblem> problem = FindCameraProblem(calibration.left)) {
+    reader.Fail(CameraKey(problem->field, "K1", "D1"), problem->reason);
+  }
+  calibration.right = ReadCamera(reader, width, height, "K2", "D2");
+  if (const std::optional<CameraProblem> problem = FindCameraProblem(calibration.right)) {
+    reader.Fail(CameraKey(problem->field, "K2", "D2"), problem->reason);
+  }
+  const Eigen::Matrix3d r = reader.Matrix3("R", "R");
+  if (const std::optional<std::string> reason = CheckRotation(r)) reader.Fail("R", *reason);
+  const Eigen::Vector3d t = reader.Vector3("T");
+  calibration.right_from_left = Rigid3(r, t);
+  calibration.rectified = reader.OptionalFlag("rectified");
+  if (const std::optional<StereoProblem> problem = FindStereoProblem(calibration)) {
+    reader.Fail(StereoKey(problem->field), problem->reason);
+  }
+  return calibration;
+}
+
+PinholeCamera ReadMonoCalibration(const std::filesystem::path& path) {
+  return ParseMonoCalibration(ReadFileLimited(path, kMaxCalibrationBytes), path.string());
+}
+
+StereoCalibration ReadStereoCalibration(const std::filesystem::path& path) {
+  return ParseStereoCalibration(ReadFileLimited(path, kMaxCalibrationBytes), path.string());
+}
+
+std::string MonoCalibrationToYaml(const PinholeCamera& camera) {
+  if (const std::optional<std::string> reason = camera.Check()) {
+    throw std::invalid_argument("cannot write an invalid mono calibration: " + *reason);
+  }
+  return WriteYaml([&](cv::FileStorage& storage) {
+    storage << "image_width" << camera.width_px;
+    storage << "image_height" << camera.height_px;
+    storage << "K" << ToCv(camera.K());
+    storage << "D" << DistortionToCv(camera.distortion);
+  });
+}
+
+std::string StereoCalibrationToYaml(const StereoCalibration& calibration) {
+  if (const std::optional<std::string> reason = calibration.Check()) {
+    throw std::invalid_argument("cannot write an invalid stereo calibration: " + *reason);
+  }
+  return WriteYaml([&](cv::FileStorage& storage) {
+    storage << "image_width" << calibration.left.width_px;
+    storage << "image_height" << calibration.left.height_px;
+    storage << "rectified" << (calibration.rectified ? 1 : 0);
+    storage << "K1" << ToCv(calibration.left.K());
+    storage << "D1" << DistortionToCv(calibration.left.distortion);
+    storage << "K2" << ToCv(calibration.right.K());
+    storage << "D2" << DistortionToCv(calibration.right.distortion);
+    storage << "R" << ToCv(calibration.right_from_left.RotationMatrix());
+    storage << "T" << ToCv(calibration.right_from_left.translation);
+  });
+}
+
+void WriteMonoCalibration(const std::filesystem::path& path, const PinholeCamera& camera) {
+  WriteFileAtomic(path, MonoCalibrationToYaml(camera));
+}
+
+void WriteStereoCalibration(const std::filesystem::path& path,
+                            const StereoCalibration& calibration) {
+  WriteFileAtomic(path, StereoCalibrationToYaml(calibration));
+}
+
+}  // namespace toolframe::camera

@@ -1,0 +1,118 @@
+#include "toolframe/dataset/truth.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "toolframe/core/error.h"
+#include "toolframe/core/json.h"
+
+namespace toolframe::dataset {
+namespace {
+
+Rigid3 ReadRigid(const JsonView& view) {
+  const Eigen::Matrix4d m = view.Matrix4RowMajor();
+  if (const auto why = CheckRigid(m)) view.Fail("not a rigid transform: " + *why);
+  return Rigid3::FromMatrix(m);
+}
+
+Eigen::Vector3d UnitVector(const JsonView& view) {
+  const Eigen::Vector3d v = view.Vector3();
+  if (std::fabs(v.norm() - 1.0) > 1e-6) view.Fail("must be a unit vector");
+  return v;
+}
+
+}  // namespace
+
+std::optional<Rigid3> Truth::HandFromTip(const std::string& grasp) const {
+  const auto it = grasps.find(grasp);
+  if (it != grasps.end()) return it->second;
+  return hand_from_tip;
+}
+
+const TruthFrame* Truth::FindFrame(const std::string& id) const {
+  for (const TruthFrame& f : frames) {
+    if (f.id == id) return &f;
+  }
+  return nullptr;
+}
+
+Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
+  const JsonView root(document, file);
+  if (!root.IsObject()) root.Fail("expected a JSON object at the top level");
+  const JsonView format = root.At("format");
+  if (format.String() != kTruthFormat) {
+    format.Fail("unsupported format \"" + format.String() + "\" (expected \"" + kTruthFormat +
+                "\")");
+  }
+  Truth truth;
+  if (const auto v = root.Find("hand_from_tip")) truth.hand_from_tip = ReadRigid(*v);
+  if (const auto grasps = root.Find("grasps")) {
+    for (const std::string& id : grasps->Keys()) {
+      truth.grasps.emplace(id, ReadRigid(grasps->At(id).At("hand_from_tip")));
+    }
+  }
+  if (const auto tip = root.Find("tip")) {
+    if (const auto v = tip->Find("length_m")) truth.tip_length_m = v->PositiveNumber();
+    if (const auto v = tip->Find("diameter_m")) truth.tip_diameter_m = v->PositiveNumber();
+  }
+  if (const auto frames = root.Find("frames")) {
+    if (!frames->IsArray()) frames->Fail("expected an array of frames");
+    for (std::size_t i = 0; i < frames->Size(); ++i) {
+      const JsonView f = frames->At(i);
+      TruthFrame frame;
+      frame.id = f.At("id").NonEmptyString();
+      frame.tip_visible = f.At("tip_visible").Bool();
+      if (const auto v = f.Find("tip_in_camera")) frame.tip_in_camera = v->Vector3();
+      if (const auto v = f.Find("axis_in_camera")) frame.axis_in_camera = UnitVector(*v);
+      if (const auto px = f.Find("tip_px")) {
+        for (const std::string& role : px->Keys()) {
+          const std::vector<double> uv = px->At(role).Numbers(2);
+          frame.tip_px[role] = {uv[0], uv[1]};
+        }
+      }
+      if (const auto h = f.Find("hinge")) {
+        HingeTruth hinge;
+        hinge.axis_in_camera = UnitVector(h->At("axis_in_camera"));
+        hinge.point_in_camera = h->At("point_in_camera").Vector3();
+        hinge.angle_rad = h->At("angle_rad").Number();
+        frame.hinge = hinge;
+      }
+      if (frame.tip_visible && !frame.tip_in_camera) {
+        f.Fail("a frame with tip_visible true must give tip_in_camera");
+      }
+      truth.frames.push_back(std::move(frame));
+    }
+  }
+  return truth;
+}
+
+Truth ReadTruth(const std::filesystem::path& path) {
+  return ParseTruth(ReadJsonFile(path), path.string());
+}
+
+void CheckTruthAgainst(const Truth& truth, const Manifest& manifest,
+                       const std::string& truth_file) {
+  std::set<std::string> manifest_ids;
+  for (const Frame& f : manifest.frames) manifest_ids.insert(f.id);
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < truth.frames.size(); ++i) {
+    const std::string pointer = "/frames/" + std::to_string(i) + "/id";
+    const std::string& id = truth.frames[i].id;
+    if (!manifest_ids.count(id)) {
+      throw InputError(truth_file, pointer, "frame id \"" + id + "\" is not in dataset.json");
+    }
+    if (!seen.insert(id).second)
+      throw InputError(truth_file, pointer, "duplicate frame id \"" + id + "\"");
+  }
+  const std::vector<std::string> used = manifest.GraspIds();
+  const std::set<std::string> used_set(used.begin(), used.end());
+  for (const auto& [id, unused] : truth.grasps) {
+    if (!used_set.count(id)) {
+      throw InputError(truth_file, JsonPointerAppend("/grasps", id),
+                       "grasp \"" + id + "\" is used by no frame of dataset.json");
+    }
+  }
+}
+
+}  // namespace toolframe::dataset

@@ -1,0 +1,55 @@
+// Ground truth (truth.json, format toolframe.truth/1): read by evaluation only, never by a
+// detector.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json_fwd.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "toolframe/core/rigid3.h"
+#include "toolframe/dataset/manifest.h"
+
+namespace toolframe::dataset {
+
+inline constexpr const char* kTruthFormat = "toolframe.truth/1";
+
+struct HingeTruth {
+  Eigen::Vector3d axis_in_camera = Eigen::Vector3d::UnitZ();  // unit
+  Eigen::Vector3d point_in_camera = Eigen::Vector3d::Zero();  // metres
+  double angle_rad = 0;
+};
+
+struct TruthFrame {
+  std::string id;
+  bool tip_visible = false;
+  std::optional<Eigen::Vector3d> tip_in_camera;   // metres
+  std::optional<Eigen::Vector3d> axis_in_camera;  // unit, out of the tip
+  std::map<std::string, Eigen::Vector2d> tip_px;  // image role ("left", "right", "image") -> pixel
+  std::optional<HingeTruth> hinge;
+};
+
+struct Truth {
+  std::optional<Rigid3> hand_from_tip;   // one grasp for the whole dataset
+  std::map<std::string, Rigid3> grasps;  // per grasp id
+  std::optional<double> tip_length_m, tip_diameter_m;
+  std::vector<TruthFrame> frames;
+
+  // The true hand_from_tip for a grasp id: its own entry, else the dataset-wide one, else nullopt.
+  std::optional<Rigid3> HandFromTip(const std::string& grasp) const;
+  const TruthFrame* FindFrame(const std::string& id) const;
+};
+
+// Throws InputError(file, JSON pointer, reason).
+Truth ParseTruth(const nlohmann::json& document, const std::string& file);
+Truth ReadTruth(const std::filesystem::path& path);
+
+// Cross-checks truth against its manifest: every truth frame id exists in the manifest (unique),
+// every grasp entry names a grasp the manifest uses. Throws InputError(truth file, pointer,
+// reason).
+void CheckTruthAgainst(const Truth& truth, const Manifest& manifest, const std::string& truth_file);
+
+}  // namespace toolframe::dataset

@@ -1,0 +1,16 @@
+toolframe_add_test(toolframe_cli_test
+  SOURCES cli_test.cpp bad_input_test.cpp
+  DEPS toolframe::cli toolframe::tool opencv_imgcodecs nlohmann_json::nlohmann_json)
+
+# End to end: the real binary on the embedded default dataset, and on a bad one (exit code 2).
+add_test(NAME toolframe_e2e_default_dataset
+  COMMAND toolframe dataset validate ${PROJECT_SOURCE_DIR}/datasets/default)
+add_test(NAME toolframe_e2e_default_info
+  COMMAND toolframe dataset info ${PROJECT_SOURCE_DIR}/datasets/default)
+add_test(NAME toolframe_e2e_missing_dataset
+  COMMAND toolframe dataset validate ${PROJECT_SOURCE_DIR}/datasets/no-such-dataset)
+set_tests_properties(toolframe_e2e_missing_dataset PROPERTIES WILL_FAIL TRUE)
+add_test(NAME toolframe_e2e_tool_samples
+  COMMAND toolframe tool validate ${PROJECT_SOURCE_DIR}/datasets/third_party/contract-samples/tool-array.json)
+set_tests_properties(toolframe_e2e_default_dataset toolframe_e2e_default_info toolframe_e2e_missing_dataset
+  toolframe_e2e_tool_samples PROPERTIES LABELS "e2e" TIMEOUT 60)

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(toolframe_consumer C CXX)
+find_package(toolframe 0.1 REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE toolframe::tool toolframe::dataset)
