@@ -233,10 +233,25 @@ Eigen::Vector3d JsonView::Vector3() const {
 Eigen::Matrix4d JsonView::Matrix4RowMajor() const {
   const std::vector<double> v = Numbers(16);
   Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<std::size_t>(4 * r + c)];
-  }
+  for (std::size_t i = 0; i < 16; ++i) m(static_cast<int>(i / 4), static_cast<int>(i % 4)) = v[i];
   return m;
+}
+
+Rigid3 JsonView::RigidTransform() const {
+  const Eigen::Matrix4d m = Matrix4RowMajor();
+  if (const auto why = CheckRigid(m)) Fail("not a rigid transform: " + *why);
+  return Rigid3::FromMatrix(m);
+}
+
+Eigen::Vector3d JsonView::UnitVector3(double tolerance) const {
+  Eigen::Vector3d v = Vector3();
+  if (!(std::fabs(v.norm() - 1.0) <= tolerance)) {
+    char text[96];
+    std::snprintf(text, sizeof(text), "must be a unit vector (|v| = %.9g, tolerance %.1g)",
+                  v.norm(), tolerance);
+    Fail(text);
+  }
+  return v;
 }
 
 }  // namespace toolframe

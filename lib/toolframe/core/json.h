@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "toolframe/core/rigid3.h"
+
 namespace toolframe {
 
 // Largest JSON document toolframe parses (manifests, truth, tool files): 64 MiB. A manifest of 100
@@ -67,6 +69,11 @@ class JsonView {
   // 16 numbers, row-major, as a 4x4 matrix. Only shape and finiteness are checked here; rigidity is
   // checked by callers with CheckRigid so the reason can say how far from rigid it is.
   Eigen::Matrix4d Matrix4RowMajor() const;
+  // 16 numbers, row-major, that CheckRigid accepts (tolerance kRigidTolerance); the reason says how
+  // far from rigid the matrix is.
+  Rigid3 RigidTransform() const;
+  // Three numbers of norm 1 within `tolerance`.
+  Eigen::Vector3d UnitVector3(double tolerance = 1e-6) const;
 
   // Throws InputError at this node.
   [[noreturn]] void Fail(const std::string& reason) const;

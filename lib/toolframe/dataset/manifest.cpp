@@ -11,14 +11,8 @@
 namespace toolframe::dataset {
 namespace {
 
-Rigid3 ReadRigid(const JsonView& view) {
-  const Eigen::Matrix4d m = view.Matrix4RowMajor();
-  if (const auto why = CheckRigid(m)) view.Fail("not a rigid transform: " + *why);
-  return Rigid3::FromMatrix(m);
-}
-
 std::optional<Rigid3> FindRigid(const JsonView& parent, const char* key) {
-  if (const auto v = parent.Find(key)) return ReadRigid(*v);
+  if (const auto v = parent.Find(key)) return v->RigidTransform();
   return std::nullopt;
 }
 
@@ -30,13 +24,6 @@ std::optional<Eigen::Vector3d> FindVector3(const JsonView& parent, const char* k
 std::optional<std::string> FindString(const JsonView& parent, const char* key) {
   if (const auto v = parent.Find(key)) return v->String();
   return std::nullopt;
-}
-
-Eigen::Vector3d UnitVector(const JsonView& view) {
-  const Eigen::Vector3d v = view.Vector3();
-  if (std::fabs(v.norm() - 1.0) > 1e-6)
-    view.Fail("must be a unit vector (|n| = " + std::to_string(v.norm()) + ")");
-  return v;
 }
 
 void MergeToolPrior(const JsonView& view, ToolPrior* prior) {
@@ -100,7 +87,7 @@ Sensor ParseSensor(const std::string& name, const JsonView& view) {
         for (std::size_t i = 0; i < taxels->Size(); ++i) {
           const JsonView t = taxels->At(i);
           sensor.layout.taxels.push_back(
-              {t.At("position_m").Vector3(), UnitVector(t.At("normal"))});
+              {t.At("position_m").Vector3(), t.At("normal").UnitVector3()});
         }
       } else {
         sensor.layout.rows = PositiveInt(layout.At("rows"));

@@ -8,22 +8,6 @@
 #include "toolframe/core/json.h"
 
 namespace toolframe::dataset {
-namespace {
-
-Rigid3 ReadRigid(const JsonView& view) {
-  const Eigen::Matrix4d m = view.Matrix4RowMajor();
-  if (const auto why = CheckRigid(m)) view.Fail("not a rigid transform: " + *why);
-  return Rigid3::FromMatrix(m);
-}
-
-Eigen::Vector3d UnitVector(const JsonView& view) {
-  const Eigen::Vector3d v = view.Vector3();
-  if (std::fabs(v.norm() - 1.0) > 1e-6) view.Fail("must be a unit vector");
-  return v;
-}
-
-}  // namespace
-
 std::optional<Rigid3> Truth::HandFromTip(const std::string& grasp) const {
   const auto it = grasps.find(grasp);
   if (it != grasps.end()) return it->second;
@@ -46,10 +30,10 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
                 "\")");
   }
   Truth truth;
-  if (const auto v = root.Find("hand_from_tip")) truth.hand_from_tip = ReadRigid(*v);
+  if (const auto v = root.Find("hand_from_tip")) truth.hand_from_tip = v->RigidTransform();
   if (const auto grasps = root.Find("grasps")) {
     for (const std::string& id : grasps->Keys()) {
-      truth.grasps.emplace(id, ReadRigid(grasps->At(id).At("hand_from_tip")));
+      truth.grasps.emplace(id, grasps->At(id).At("hand_from_tip").RigidTransform());
     }
   }
   if (const auto tip = root.Find("tip")) {
@@ -64,7 +48,7 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
       frame.id = f.At("id").NonEmptyString();
       frame.tip_visible = f.At("tip_visible").Bool();
       if (const auto v = f.Find("tip_in_camera")) frame.tip_in_camera = v->Vector3();
-      if (const auto v = f.Find("axis_in_camera")) frame.axis_in_camera = UnitVector(*v);
+      if (const auto v = f.Find("axis_in_camera")) frame.axis_in_camera = v->UnitVector3();
       if (const auto px = f.Find("tip_px")) {
         for (const std::string& role : px->Keys()) {
           const std::vector<double> uv = px->At(role).Numbers(2);
@@ -73,7 +57,7 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
       }
       if (const auto h = f.Find("hinge")) {
         HingeTruth hinge;
-        hinge.axis_in_camera = UnitVector(h->At("axis_in_camera"));
+        hinge.axis_in_camera = h->At("axis_in_camera").UnitVector3();
         hinge.point_in_camera = h->At("point_in_camera").Vector3();
         hinge.angle_rad = h->At("angle_rad").Number();
         frame.hinge = hinge;
