@@ -16,10 +16,10 @@ Progress::~Progress() { Finish(); }
 
 void Progress::Advance(std::size_t steps) {
   const std::size_t done = done_.fetch_add(steps) + steps;
-  if (!active_) return;
+  if (!active_ || done >= total_) return;  // the final state is drawn once, by Finish()
   const auto now = std::chrono::steady_clock::now();
   std::lock_guard<std::mutex> lock(mutex_);
-  if (now - last_draw_ < std::chrono::milliseconds(100) && done < total_) return;
+  if (now - last_draw_ < std::chrono::milliseconds(100)) return;
   last_draw_ = now;
   Draw(done, false);
 }
