@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Runs the benchmarks (release build) and prints medians of 5 repetitions. By hand, not in CI.
+# Usage: scripts/bench.sh [--benchmark_filter=REGEX]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cmake --preset release >/dev/null
+cmake --build --preset release -j "$(nproc)" --target toolframe_dataset_bench
+build/release/tests/bench/toolframe_dataset_bench --benchmark_repetitions=5 \
+  --benchmark_report_aggregates_only=true "$@" 2>&1 | grep -E "median|^Run|^CPU|Benchmark"
