@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include "toolframe/core/error.h"
+
 namespace toolframe::testing {
 
 inline std::filesystem::path SourceDir() { return TOOLFRAME_SOURCE_DIR; }
@@ -68,6 +70,18 @@ inline nlohmann::json ReadJson(const std::filesystem::path& path) {
 
 inline void WriteJson(const std::filesystem::path& path, const nlohmann::json& j) {
   WriteText(path, j.dump(2));
+}
+
+// Runs `fn` and returns the InputError it throws; fails the test when it throws none.
+template <typename Fn>
+InputError CatchInputError(Fn&& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected an InputError";
+  return InputError("", "", "");
 }
 
 // Lines of `text` that are not empty.

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/test_util.h"
 #include "toolframe/core/error.h"
 
 namespace toolframe {
@@ -13,16 +14,8 @@ namespace fs = std::filesystem;
 
 class AtomicFileTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("toolframe_atomic_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  toolframe::testing::TempDir tmp_;
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(AtomicFileTest, WritesAndReplacesLeavingNoTemporary) {

@@ -4,22 +4,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/test_util.h"
 #include "toolframe/core/error.h"
 
 namespace toolframe {
 namespace {
 
-// Runs `fn` and returns the InputError it throws (fails the test when none is thrown).
-template <typename Fn>
-InputError CatchInputError(Fn&& fn) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected an InputError";
-  return InputError("", "", "");
-}
+using toolframe::testing::CatchInputError;
 
 TEST(JsonPointer, EscapesTildeAndSlash) {
   EXPECT_EQ(JsonPointerAppend("", "a/b"), "/a~1b");

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "common/test_util.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/rotation.h"
 #include "toolframe/core/version.h"
@@ -50,34 +51,8 @@ std::string ReadText(const fs::path& path) {
   return buffer.str();
 }
 
-template <typename Fn>
-InputError CatchInputError(Fn&& fn) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected an InputError";
-  return InputError("", "", "");
-}
-
-// A fresh directory under the build tree, removed at destruction.
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::path(TOOLFRAME_BINARY_DIR) / "tests/tool/tmp" / name) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using toolframe::testing::CatchInputError;
+using toolframe::testing::TempDir;
 
 std::vector<std::string> DirectoryEntries(const fs::path& dir) {
   std::vector<std::string> names;
@@ -748,7 +723,7 @@ TEST(ToolFileWriter, WriteReadRoundTripKeepsEveryField) {
   for (int i = 0; i < 50; ++i) {
     file.tools.push_back(RandomTool(rng, i));
   }
-  const TempDir dir("round_trip");
+  const TempDir dir;
   const fs::path path = dir.path() / "tools.json";
   WriteToolFile(path, file);
   const ToolFile reread = ReadToolFile(path);
@@ -830,7 +805,7 @@ TEST(ToolFileWriter, FormattingIsTwoSpaceIndentWithTrailingNewline) {
 }
 
 TEST(ToolFileWriter, AtomicWriteLeavesNoTemporaryAndReplacesTheFile) {
-  const TempDir dir("atomic");
+  const TempDir dir;
   const fs::path path = dir.path() / "tool.json";
   ToolFile file = ReadToolFile(kSampleDir / "tool-single.json");
   WriteToolFile(path, file);
@@ -847,7 +822,7 @@ TEST(ToolFileWriter, AtomicWriteLeavesNoTemporaryAndReplacesTheFile) {
 }
 
 TEST(ToolFileWriter, RefusesWhatTheReaderWouldRejectAndKeepsTheOldFile) {
-  const TempDir dir("refuse");
+  const TempDir dir;
   const fs::path path = dir.path() / "tool.json";
   const ToolFile good = ReadToolFile(kSampleDir / "tool-array.json");
   WriteToolFile(path, good);
