@@ -1,17 +1,19 @@
 #include "toolframe/camera/calibration_io.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/core.hpp>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "common/test_util.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 
@@ -21,31 +23,8 @@ namespace fs = std::filesystem;
 
 fs::path DataDir() { return fs::path(TOOLFRAME_SOURCE_DIR) / "tests" / "camera" / "data"; }
 
-// A fresh folder, removed at destruction; named after the test and the process id so parallel
-// test binaries do not collide.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("toolframe_camera_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using ::toolframe::testing::TempDir;
+using ::toolframe::testing::WriteText;
 
 std::string Matrix(const std::string& key, int rows, int cols, const std::string& data,
                    const std::string& dt = "d") {
@@ -211,12 +190,48 @@ TEST(CalibrationIo, UnknownKeysAndTransposedVectorsAreAccepted) {
                  "rms: 0.21\ncomment: \"any text\"\n"),
       "memory");
   EXPECT_EQ(c.right_from_left.translation, Eigen::Vector3d(-0.1, 0.002, 0.001));
+  // A UTF-8 byte order mark and Windows line ends are accepted.
+  std::string crlf;
+  for (char ch : StereoText()) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
+  EXPECT_EQ(ParseStereoCalibration("\xEF\xBB\xBF" + crlf, "memory").left.K(), c.left.K());
   EXPECT_FLOAT_EQ(static_cast<float>(c.left.distortion[0]), -0.2f);
   // An empty distortion matrix, as cv::FileStorage writes an empty cv::Mat.
   const PinholeCamera m = ParseMonoCalibration(
       MonoText(kGoodK, "D: !!opencv-matrix\n   rows: 0\n   cols: 0\n   dt: u\n   data: []\n"),
       "memory");
   EXPECT_TRUE(m.distortion.empty());
+}
+
+// Files cv::FileStorage writes with the extras calibration tools add (strings, comments, nested
+// maps, long matrices whose data wraps over lines, n-d matrices, vectors) pass the YAML subset
+// checked before parsing.
+TEST(CalibrationIo, AcceptsWhatCvFileStorageWritesForCalibrations) {
+  const StereoCalibration calibration = ParseStereoCalibration(StereoText(), "memory");
+  cv::FileStorage out(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  out << "calibration_time"
+      << "Thu Jun 13 10:00:00 2024";
+  out.writeComment("written by a calibration tool: flags +fix_aspect_ratio");
+  out << "image_width" << 640 << "image_height" << 480;
+  const cv::Mat k1 = (cv::Mat_<double>(3, 3) << 600, 0, 320, 0, 600, 240, 0, 0, 1);
+  const cv::Mat k2 = (cv::Mat_<double>(3, 3) << 605, 0, 318, 0, 604, 243, 0, 0, 1);
+  out << "K1" << k1 << "D1" << cv::Mat(calibration.left.distortion, true).reshape(1, 1);
+  out << "K2" << k2 << "D2" << cv::Mat(calibration.right.distortion, true).reshape(1, 1);
+  out << "R" << cv::Mat::eye(3, 3, CV_64F);
+  out << "T" << (cv::Mat_<double>(3, 1) << -0.1, 0.002, 0.001);
+  cv::Mat per_view(1, 60, CV_64F);
+  cv::randu(per_view, 0.0, 1.0);
+  out << "per_view_reprojection_errors" << per_view;
+  const int sizes[] = {4, 5, 2};
+  out << "image_points" << cv::Mat(3, sizes, CV_32F, cv::Scalar(1.5f));
+  out << "rms" << 0.213 << "board_size" << std::vector<int>{9, 6};
+  out << "solver"
+      << "{"
+      << "iterations" << 30 << "epsilon" << 1e-6 << "}";
+  const std::string text = out.releaseAndGetString();
+  ASSERT_NE(text.find("data: [ "), std::string::npos);
+  const StereoCalibration back = ParseStereoCalibration(text, "memory");
+  EXPECT_EQ(back.left.K(), calibration.left.K());
+  EXPECT_EQ(back.right_from_left.translation, calibration.right_from_left.translation);
 }
 
 struct Malformed {
@@ -239,18 +254,33 @@ std::vector<Malformed> MalformedFiles() {
   std::vector<Malformed> cases = {
       {"empty file", "", true, "", "empty"},
       {"not YAML", "hello world, this is not a calibration\n", true, "", "%YAML"},
+      {"bad YAML header", "%YAML:1.0]]\n---\nimage_width: 640\n", true, "", "%YAML:1.0"},
       {"JSON", "{\"K1\": [1, 2, 3]}", true, "", "%YAML"},
       {"XML",
        "<?xml version=\"1.0\"?>\n<opencv_storage><image_width>640</image_width></opencv_storage>",
        true, "", "%YAML"},
-      {"YAML syntax error", "%YAML:1.0\n---\nimage_width: 640\nK1: [1, 2\n", true, "",
-       "YAML syntax error"},
-      {"tab indentation", "%YAML:1.0\n---\nimage_width:\t640\n", true, "", "Tabs"},
+      {"unclosed [", "%YAML:1.0\n---\nimage_width: 640\nK1: [1, 2\n", true, "",
+       "line 4: '[' is not closed"},
+      {"inconsistent indentation",
+       "%YAML:1.0\n---\nimage_width: 640\nK1: !!opencv-matrix\n   rows: 3\n cols: 3\n", true, "",
+       "line 6: column 2: expected a key aligned"},
+      {"YAML syntax error (from OpenCV)", "%YAML:1.0\n---\nK1:\nimage_width: 640\n", true, "",
+       "YAML syntax error at line 4: Incorrect indentation"},
+      {"alias", "%YAML:1.0\n---\ns: 0\n*a--\ni", true, "", "line 4: column 1: expected a key"},
+      {"binary tag", "%YAML:1.0\n---\nm: !!binary 0, 0.0\n", true, "", "tag '!!binary'"},
+      {"stray ]", "%YAML:1.0\na: ]\nR---\n ", true, "", "line 2: column 4: expected a number"},
+      {"tab indentation", "%YAML:1.0\n---\nimage_width:\t640\n", true, "", "tab character"},
+      {"non-ASCII byte", "%YAML:1.0\n---\n# r\xC3\xA9glage\nimage_width: 640\n", true, "",
+       "line 3: byte 0xc3 is not printable ASCII"},
+      {"content after ---", "%YAML:1.0\n--- h: 4\nm---\nr", true, "", "one document per file"},
       {"NUL byte", std::string("%YAML:1.0\n---\nimage_width: 6") + '\0' + "40\n", true, "", "NUL"},
-      {"top level is a list", "%YAML:1.0\n---\n- 1\n- 2\n", true, "", "top level"},
-      {"deep nesting", "%YAML:1.0\n---\nK1: " + Repeat("[\n", 100000), true, "", "nests more than"},
-      {"deep block nesting", "%YAML:1.0\n---\nK1:\n" + std::string(300, ' ') + "- 1\n", true, "",
-       "nested deeper"},
+      {"second document", "%YAML:1.0\n---\nimage_width: 640\n...\n-\n ", true, "",
+       "line 4: column 1: expected a key"},
+      {"top level is a list", "%YAML:1.0\n---\n- 1\n- 2\n", true, "", "YAML sequences"},
+      {"deep nesting", "%YAML:1.0\n---\nK1: " + Repeat(" [\n", 100000), true, "",
+       "nested [ ] or { } are not accepted"},
+      {"deep block nesting", "%YAML:1.0\n---\nK1:\n" + std::string(300, ' ') + "a: 1\n", true, "",
+       "indented deeper than 256 columns"},
       {"very long line", "%YAML:1.0\n---\ncomment: " + std::string(5000, 'x') + "\n", true, "",
        "longer than"},
       {"missing K1", StereoText({{"K1", ""}}), true, "K1", "missing required key"},
@@ -450,6 +480,75 @@ TEST(CalibrationIo, MutatedFilesNeverEscapeAsAnythingButInputError) {
   std::cout << "[ measured ] mutated files: " << accepted << " accepted, " << rejected
             << " rejected\n";
   EXPECT_GT(rejected, 0);
+}
+
+// Line-level edits that keep the text mostly well-formed (deleted, duplicated, re-indented,
+// swapped lines; replaced values; inserted keys) reach OpenCV's parser far more often than byte
+// edits. This is the generator that found OpenCV's endless loops on mis-indented input. Seeded.
+TEST(CalibrationIo, LineMutatedFilesNeverEscapeAsAnythingButInputError) {
+  std::mt19937 rng(4711);
+  const std::vector<std::string> scalars = {
+      "0", "1",    "-1",   "3",   "1e308",           "1e309", "-.inf", ".nan", "d",   "f",
+      "x", "\"\"", "''",   "0.5", "2147483648",      "[",     "]",     "[ ]",  "- 1", "{",
+      ",", "-",    "[ 1,", "2 ]", "!!opencv-matrix", "\"3d\""};
+  const std::vector<std::string> keys = {"rows", "cols", "dt",          "data",      "K1", "D1",
+                                         "R",    "T",    "image_width", "rectified", "x"};
+  std::vector<std::string> base;
+  {
+    std::istringstream in(StereoText({}, "rectified: 0\n"));
+    for (std::string line; std::getline(in, line);) base.push_back(line);
+  }
+  int accepted = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::vector<std::string> lines = base;
+    const int edits = 1 + static_cast<int>(rng() % 5);
+    for (int e = 0; e < edits && lines.size() > 2; ++e) {
+      const std::size_t i = 2 + rng() % (lines.size() - 2);
+      switch (rng() % 7) {
+        case 0:
+          lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(i));
+          break;
+        case 1:
+          lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(i), lines[i]);
+          break;
+        case 2: {
+          const std::size_t p = std::min(lines[i].find_first_not_of(' '), lines[i].size());
+          lines[i] = std::string(rng() % 9, ' ') + lines[i].substr(p);
+          break;
+        }
+        case 3:
+          std::swap(lines[i], lines[2 + rng() % (lines.size() - 2)]);
+          break;
+        case 4: {
+          const std::size_t colon = lines[i].find(": ");
+          if (colon != std::string::npos) {
+            lines[i] = lines[i].substr(0, colon + 2) + scalars[rng() % scalars.size()];
+          }
+          break;
+        }
+        case 5:
+          lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(i),
+                       std::string(rng() % 7, ' ') + keys[rng() % keys.size()] +
+                           (rng() % 2 ? ": " + scalars[rng() % scalars.size()] : ":"));
+          break;
+        default:
+          lines.resize(i);
+          break;
+      }
+    }
+    std::string text;
+    for (const std::string& line : lines) text += line + "\n";
+    try {
+      const StereoCalibration c = ParseStereoCalibration(text, "mutated");
+      EXPECT_FALSE(c.Check()) << text;
+      ++accepted;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "escaped: " << e.what() << "\n--- input ---\n" << text;
+    }
+  }
+  std::cout << "[ measured ] line-mutated files: " << accepted << " of 3000 accepted\n";
 }
 
 }  // namespace

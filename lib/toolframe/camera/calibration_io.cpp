@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <exception>
 #include <opencv2/core.hpp>
@@ -18,13 +19,15 @@
 namespace toolframe::camera {
 namespace {
 
-// Limits checked on the raw text before OpenCV parses it. OpenCV's YAML parser recurses once per
-// nesting level and overflows the stack on deeply nested input (measured: 100 000 '[' crash
-// OpenCV 4.6), and fails on very long lines. The contract's files nest three levels deep and
-// OpenCV writes lines shorter than 100 characters.
+// The text is checked against the YAML subset below before OpenCV parses it, because OpenCV
+// 4.6's YAML parser is not safe on arbitrary input. Measured (fuzzing and by hand): it loops
+// forever after a document end marker ("...\n-\n "), on content after "---", on an alias
+// ("*a--"), on some "!!binary" values and after a stray "]"; it overflows the stack on deep
+// nesting (100 000 '[') and throws std::bad_alloc on very long lines; and it reads bytes above
+// 0x7F as blanks. The subset is what cv::FileStorage writes for calibrations (plus comments and
+// quoted strings), so every file OpenCV writes for a calibration passes.
 constexpr std::size_t kMaxLineChars = 4096;
-constexpr int kMaxFlowDepth = 16;                 // open '[' and '{'
-constexpr std::size_t kMaxLinePrefixChars = 256;  // leading spaces and '-' (block nesting)
+constexpr std::size_t kMaxIndentChars = 256;
 
 std::string OneLine(const std::string& text) {
   std::string out;
@@ -64,6 +67,221 @@ std::string Num(double v) {
   return out.str();
 }
 
+// The accepted subset, line by line (ASCII, no tabs):
+//   line 1      %YAML:1.0 (or %YAML 1.x)
+//   line 2      optionally ---
+//   then        blank | # comment | INDENT KEY ':' [VALUE] [# comment] | a continuation of an
+//               open flow sequence
+//   KEY         a letter or _ then letters, digits, _ or -
+//   VALUE       SCALAR | !!opencv-matrix | !!opencv-nd-matrix | [ SCALAR, SCALAR, ... ] (may span
+//               lines; not nested)
+//   SCALAR      plain: [+-]? [A-Za-z0-9_.] [A-Za-z0-9_.+-]* (numbers, .nan, -.inf, d, 2f, true)
+//               | "..." | '...' (no escapes)
+//   INDENT      top-level keys at column 1; the keys of a nested map (after a key without a
+//               value or with a tag) deeper and aligned; flow continuations deeper than their key
+class SubsetChecker {
+ public:
+  explicit SubsetChecker(std::string_view body) : body_(body) {}
+
+  std::optional<std::string> Check() {
+    std::size_t begin = 0;
+    while (begin <= body_.size()) {
+      std::size_t end = body_.find('\n', begin);
+      if (end == std::string_view::npos) end = body_.size();
+      row_ = body_.substr(begin, end - begin);
+      if (!row_.empty() && row_.back() == '\r') row_.remove_suffix(1);
+      ++line_;
+      if (auto reason = CheckLine()) return "line " + std::to_string(line_) + ": " + *reason;
+      begin = end + 1;
+    }
+    if (in_flow_) return "line " + std::to_string(flow_line_) + ": '[' is not closed";
+    return std::nullopt;
+  }
+
+ private:
+  std::optional<std::string> CheckLine() {
+    if (row_.size() > kMaxLineChars) {
+      return "longer than " + std::to_string(kMaxLineChars) + " characters";
+    }
+    for (char c : row_) {
+      const auto byte = static_cast<unsigned char>(c);
+      if (byte == '\t') return std::string("tab character (OpenCV YAML allows no tabs)");
+      if (byte < 0x20 || byte >= 0x7F) {
+        std::ostringstream reason;
+        reason << "byte 0x" << std::hex << static_cast<int>(byte)
+               << " is not printable ASCII (calibration files are ASCII text)";
+        return reason.str();
+      }
+    }
+    if (line_ == 1) {
+      // %YAML:1.0 or %YAML 1.x, nothing else on the line.
+      const std::size_t digits_end = std::min(row_.find_first_not_of("0123456789", 8), row_.size());
+      if (row_.substr(0, 5) != "%YAML" || row_.size() < 9 || (row_[5] != ':' && row_[5] != ' ') ||
+          row_.substr(6, 2) != "1." || digits_end == 8 ||
+          row_.find_first_not_of(' ', digits_end) != std::string_view::npos) {
+        return std::string("not an OpenCV FileStorage YAML file: it must begin with %YAML:1.0");
+      }
+      return std::nullopt;
+    }
+    if (line_ == 2 && row_.substr(0, 3) == "---") {
+      if (row_.find_first_not_of(' ', 3) != std::string_view::npos) {
+        return std::string("nothing may follow the document start '---' (one document per file)");
+      }
+      return std::nullopt;
+    }
+    pos_ = row_.find_first_not_of(' ');
+    if (pos_ == std::string_view::npos) return std::nullopt;  // blank
+    if (pos_ > kMaxIndentChars) {
+      return "indented deeper than " + std::to_string(kMaxIndentChars) + " columns";
+    }
+    if (in_flow_) {
+      if (pos_ <= indents_.back()) {
+        return Expected("the continuation of '[' indented deeper than its key");
+      }
+      return FlowItems();
+    }
+    if (row_[pos_] == '#') return std::nullopt;
+    if (auto reason = Indent(pos_)) return reason;
+    const char first = row_[pos_];
+    if (!std::isalpha(static_cast<unsigned char>(first)) && first != '_') {
+      return Expected(
+          "a key (a letter or _) followed by ':'; YAML sequences, aliases, flow "
+          "maps, document markers and directives are not accepted");
+    }
+    while (pos_ < row_.size() && (std::isalnum(static_cast<unsigned char>(row_[pos_])) ||
+                                  row_[pos_] == '_' || row_[pos_] == '-')) {
+      ++pos_;
+    }
+    if (pos_ >= row_.size() || row_[pos_] != ':') return Expected("':' after the key");
+    ++pos_;
+    if (pos_ < row_.size() && row_[pos_] != ' ') return Expected("a space after ':'");
+    SkipSpaces();
+    may_open_ = true;  // a nested map may follow
+    if (AtEndOrComment()) return std::nullopt;
+    if (row_.substr(pos_, 2) == "!!") {
+      const std::size_t tag_end = std::min(row_.find(' ', pos_), row_.size());
+      const std::string_view tag = row_.substr(pos_, tag_end - pos_);
+      if (tag != "!!opencv-matrix" && tag != "!!opencv-nd-matrix") {
+        return "tag '" + std::string(tag) +
+               "' is not accepted (only !!opencv-matrix and !!opencv-nd-matrix)";
+      }
+      pos_ = tag_end;
+      return End();
+    }
+    may_open_ = false;
+    if (row_[pos_] == '[') {
+      ++pos_;
+      in_flow_ = true;
+      flow_line_ = line_;
+      expect_item_ = true;
+      first_item_ = true;
+      return FlowItems();
+    }
+    if (auto reason = Scalar()) return reason;
+    return End();
+  }
+
+  // Block structure: top-level keys at column 1; a key without a value (or with a tag) may be
+  // followed by deeper keys, which open a nested map; otherwise a key must be at the indentation
+  // of an open map.
+  std::optional<std::string> Indent(std::size_t indent) {
+    if (indents_.empty()) {
+      if (indent != 0)
+        return Expected("the first key at column 1 (top-level keys are not indented)");
+      indents_.push_back(0);
+    } else if (may_open_ && indent > indents_.back()) {
+      indents_.push_back(indent);
+    } else {
+      while (indents_.size() > 1 && indents_.back() > indent) indents_.pop_back();
+      if (indents_.back() != indent) {
+        return Expected("a key aligned with the keys of its map (inconsistent indentation)");
+      }
+    }
+    may_open_ = false;
+    return std::nullopt;
+  }
+
+  // Items of an open [ ... ]: SCALAR (',' SCALAR)* ']' across lines.
+  std::optional<std::string> FlowItems() {
+    for (;;) {
+      SkipSpaces();
+      if (pos_ >= row_.size()) return std::nullopt;  // continues on the next line
+      const char c = row_[pos_];
+      if (c == ']') {
+        if (expect_item_ && !first_item_) return Expected("a value after ','");
+        ++pos_;
+        in_flow_ = false;
+        return End();
+      }
+      if (c == ',') {
+        if (expect_item_) return Expected("a value before ','");
+        ++pos_;
+        expect_item_ = true;
+        continue;
+      }
+      if (!expect_item_) return Expected("',' or ']'");
+      if (c == '[' || c == '{')
+        return Expected("a number or string (nested [ ] or { } are not accepted)");
+      if (auto reason = Scalar()) return reason;
+      expect_item_ = false;
+      first_item_ = false;
+    }
+  }
+
+  std::optional<std::string> Scalar() {
+    const char c = row_[pos_];
+    if (c == '"' || c == '\'') {
+      const std::size_t close = row_.find(c, pos_ + 1);
+      if (close == std::string_view::npos) return std::string("unterminated quoted string");
+      if (row_.substr(pos_ + 1, close - pos_ - 1).find('\\') != std::string_view::npos) {
+        return std::string("escapes (\\) in quoted strings are not accepted");
+      }
+      pos_ = close + 1;
+      return std::nullopt;
+    }
+    // Plain: an optional sign, then a letter, digit, '_' or '.', then those or signs.
+    auto word_char = [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.';
+    };
+    std::size_t at = pos_;
+    if (at < row_.size() && (row_[at] == '-' || row_[at] == '+')) ++at;
+    if (at >= row_.size() || !word_char(row_[at])) {
+      return Expected("a number, a word or a quoted string");
+    }
+    while (at < row_.size() && (word_char(row_[at]) || row_[at] == '-' || row_[at] == '+')) ++at;
+    pos_ = at;
+    return std::nullopt;
+  }
+
+  // Only spaces or a comment may follow.
+  std::optional<std::string> End() {
+    const std::size_t before = pos_;
+    SkipSpaces();
+    if (pos_ >= row_.size()) return std::nullopt;
+    if (row_[pos_] == '#' && pos_ > before) return std::nullopt;
+    return Expected("the end of the line or ' #' comment");
+  }
+
+  void SkipSpaces() {
+    while (pos_ < row_.size() && row_[pos_] == ' ') ++pos_;
+  }
+  bool AtEndOrComment() const { return pos_ >= row_.size() || row_[pos_] == '#'; }
+  std::string Expected(const std::string& what) const {
+    return "column " + std::to_string(pos_ + 1) + ": expected " + what;
+  }
+
+  std::string_view body_;
+  std::string_view row_;
+  std::size_t line_ = 0;
+  std::size_t pos_ = 0;
+  std::vector<std::size_t> indents_;  // indentation of the open maps, outermost first
+  bool may_open_ = false;             // the previous key may own a nested map
+  bool in_flow_ = false;
+  bool expect_item_ = false;
+  bool first_item_ = false;
+  std::size_t flow_line_ = 0;
+};
+
 std::optional<std::string> PreScan(std::string_view text) {
   if (text.empty()) return "file is empty";
   if (text.find('\0') != std::string_view::npos) return "contains a NUL byte: not a text file";
@@ -72,36 +290,7 @@ std::optional<std::string> PreScan(std::string_view text) {
   if (body.substr(0, 5) != "%YAML") {
     return "not an OpenCV FileStorage YAML file: it must begin with %YAML:1.0";
   }
-  int depth = 0;
-  std::size_t line = 1;
-  std::size_t begin = 0;
-  while (begin <= body.size()) {
-    std::size_t end = body.find('\n', begin);
-    if (end == std::string_view::npos) end = body.size();
-    const std::string_view row = body.substr(begin, end - begin);
-    if (row.size() > kMaxLineChars) {
-      return "line " + std::to_string(line) + " is longer than " + std::to_string(kMaxLineChars) +
-             " characters";
-    }
-    const std::size_t prefix = std::min(row.find_first_not_of(" -"), row.size());
-    if (prefix > kMaxLinePrefixChars) {
-      return "line " + std::to_string(line) + " is nested deeper than " +
-             std::to_string(kMaxLinePrefixChars) + " columns";
-    }
-    for (char c : row) {
-      if (c == '[' || c == '{') {
-        if (++depth > kMaxFlowDepth) {
-          return "line " + std::to_string(line) + " nests more than " +
-                 std::to_string(kMaxFlowDepth) + " levels of [ ] or { }";
-        }
-      } else if ((c == ']' || c == '}') && depth > 0) {
-        --depth;
-      }
-    }
-    begin = end + 1;
-    ++line;
-  }
-  return std::nullopt;
+  return SubsetChecker(body).Check();
 }
 
 // Reads the keys of one parsed file, naming the key in every error.
@@ -109,6 +298,7 @@ class Reader {
  public:
   Reader(std::string_view text, std::string file) : file_(std::move(file)) {
     if (auto reason = PreScan(text)) Fail("", *reason);
+    if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
     try {
       storage_.open(std::string(text),
                     cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);

@@ -8,7 +8,9 @@
 // Matrices are `!!opencv-matrix` maps (rows, cols, dt, data) with dt one of u c w s i f d (one
 // channel). K is 3x3 [fx 0 cx; 0 fy cy; 0 0 1] (skew rejected); D is 1xN or Nx1 with N in
 // kDistortionSizes (a 0x0 matrix means no distortion); R is 3x3; T is 3x1 or 1x3. Unknown keys
-// are ignored; a key given twice is rejected.
+// are ignored; a key given twice is rejected. The text must be in the YAML subset cv::FileStorage
+// writes (ASCII, one document, no block sequences, aliases or other tags: docs/camera.md), checked
+// before OpenCV parses it because OpenCV's parser hangs or crashes on some other input.
 #pragma once
 
 #include <cstdint>
