@@ -24,3 +24,5 @@ toolframe_add_fuzzer(tool_file DEPS toolframe::tool
   SEEDS ${samples}/tool-single.json ${samples}/tool-array.json ${samples}/tool-articulated.json)
 toolframe_add_fuzzer(pcd_header DEPS toolframe::dataset
   SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/seeds/ascii.pcd)
+toolframe_add_fuzzer(calibration DEPS toolframe::camera
+  SEEDS ${samples}/stereo-tsukuba/calib/stereo.yaml ${samples}/mono-chessboard/calib/camera.yaml)
