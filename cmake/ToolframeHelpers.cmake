@@ -4,6 +4,12 @@
 function(toolframe_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
     -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wimplicit-fallthrough)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12
+     AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 at -O3 reports a false -Wrestrict inside libstdc++ for `"literal" + std::string`
+    # (GCC bugs 105329, 105651); seen in Release builds of atomic_file.cpp, stereo.cpp, tool_file.cpp.
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(TOOLFRAME_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
