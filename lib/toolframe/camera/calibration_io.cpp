@@ -12,12 +12,15 @@
 #include <stdexcept>
 #include <vector>
 
+#include "toolframe/camera/opencv_convert.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/rigid3.h"
 
 namespace toolframe::camera {
 namespace {
+using internal::DistortionToCv;
+using internal::ToCv;
 
 // The text is checked against the YAML subset below before OpenCV parses it, because OpenCV
 // 4.6's YAML parser is not safe on arbitrary input. Measured (fuzzing and by hand): it loops
@@ -520,25 +523,6 @@ std::string StereoKey(StereoField field) {
       return "T";
   }
   return "";
-}
-
-cv::Mat ToCv(const Eigen::MatrixXd& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    for (Eigen::Index c = 0; c < m.cols(); ++c) {
-      out.at<double>(static_cast<int>(r), static_cast<int>(c)) = m(r, c);
-    }
-  }
-  return out;
-}
-
-cv::Mat DistortionToCv(const std::vector<double>& distortion) {
-  if (distortion.empty()) return cv::Mat::zeros(1, 5, CV_64F);
-  cv::Mat out(1, static_cast<int>(distortion.size()), CV_64F);
-  for (std::size_t i = 0; i < distortion.size(); ++i) {
-    out.at<double>(0, static_cast<int>(i)) = distortion[i];
-  }
-  return out;
 }
 
 template <typename Fn>

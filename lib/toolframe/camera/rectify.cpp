@@ -6,33 +6,18 @@
 #include <stdexcept>
 #include <string>
 
+#include "toolframe/camera/opencv_convert.h"
+
 namespace toolframe::camera {
 namespace {
+using internal::DistortionToCv;
+using internal::ToCv;
 
 std::string OneLine(std::string text) {
   for (char& c : text) {
     if (c == '\n' || c == '\r') c = ' ';
   }
   return text;
-}
-
-cv::Mat ToCv(const Eigen::MatrixXd& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    for (Eigen::Index c = 0; c < m.cols(); ++c) {
-      out.at<double>(static_cast<int>(r), static_cast<int>(c)) = m(r, c);
-    }
-  }
-  return out;
-}
-
-cv::Mat DistortionToCv(const std::vector<double>& distortion) {
-  if (distortion.empty()) return cv::Mat::zeros(1, 5, CV_64F);
-  cv::Mat out(1, static_cast<int>(distortion.size()), CV_64F);
-  for (std::size_t i = 0; i < distortion.size(); ++i) {
-    out.at<double>(0, static_cast<int>(i)) = distortion[i];
-  }
-  return out;
 }
 
 Eigen::Matrix3d ToEigen3(const cv::Mat& m) {
