@@ -55,8 +55,9 @@ class JsonView {
   std::optional<JsonView> Find(std::string_view key) const;
   // Array element i. Throws when not an array or out of range.
   JsonView At(std::size_t index) const;
-  std::size_t Size() const;               // array or object size; throws for scalars
-  std::vector<std::string> Keys() const;  // object keys in document order (sorted by nlohmann)
+  std::size_t Size() const;  // array or object size; throws for scalars
+  std::vector<std::string> Keys()
+      const;  // object keys, sorted (nlohmann::json keeps objects sorted)
 
   std::string String() const;  // a JSON string
   std::string NonEmptyString() const;

@@ -15,8 +15,7 @@ nlohmann::json SummarizeDataset(const Dataset& dataset) {
   s["description"] = m.description;
   s["path"] = dataset.root().string();
   s["frames"] = m.frames.size();
-  const std::vector<std::string> grasps = m.GraspIds();
-  s["grasps"] = (grasps.size() == 1 && grasps[0].empty()) ? 1 : grasps.size();
+  s["grasps"] = m.GraspIds().size();
   s["duration_s"] =
       m.frames.empty()
           ? 0.0
