@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "camera/test_cameras.h"
 #include "toolframe/camera/calibration_io.h"
 
 namespace toolframe::camera {
@@ -19,17 +20,7 @@ namespace {
 constexpr int kWidth = 640;
 constexpr int kHeight = 480;
 
-PinholeCamera Camera(double fx, double fy, double cx, double cy, std::vector<double> d) {
-  PinholeCamera camera;
-  camera.width_px = kWidth;
-  camera.height_px = kHeight;
-  camera.fx_px = fx;
-  camera.fy_px = fy;
-  camera.cx_px = cx;
-  camera.cy_px = cy;
-  camera.distortion = std::move(d);
-  return camera;
-}
+using testing::Camera;
 
 // A raw rig: 640x480, barrel distortion (k1 = -0.2), the right camera rotated by 3 degrees about
 // a tilted axis, centres 0.1 m apart (mostly along x).

@@ -8,20 +8,12 @@
 #include <stdexcept>
 #include <vector>
 
+#include "camera/test_cameras.h"
+
 namespace toolframe::camera {
 namespace {
 
-PinholeCamera Camera(double fx, double fy, double cx, double cy, std::vector<double> d = {}) {
-  PinholeCamera camera;
-  camera.width_px = 640;
-  camera.height_px = 480;
-  camera.fx_px = fx;
-  camera.fy_px = fy;
-  camera.cx_px = cx;
-  camera.cy_px = cy;
-  camera.distortion = std::move(d);
-  return camera;
-}
+using testing::Camera;
 
 StereoCalibration RectifiedPair() {
   StereoCalibration calibration;
