@@ -159,8 +159,10 @@ void StereoRectifier::Rectify(const cv::Mat& left_raw, const cv::Mat& right_raw,
   check(left_raw, "left");
   check(right_raw, "right");
   if (identity_) {
-    const cv::Mat left = left_raw;  // shares the data; safe when outputs alias inputs
-    const cv::Mat right = right_raw;
+    // Header copies (the pixels are shared) so that outputs may alias inputs, e.g.
+    // Rectify(a, b, &b, &a): assigning *left_rectified first must not change right_raw.
+    const cv::Mat left = left_raw;    // NOLINT(performance-unnecessary-copy-initialization)
+    const cv::Mat right = right_raw;  // NOLINT(performance-unnecessary-copy-initialization)
     *left_rectified = left;
     *right_rectified = right;
     return;

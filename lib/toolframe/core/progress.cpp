@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <cmath>
+
 namespace toolframe {
 
 Progress::Progress(std::string label, std::size_t total, std::FILE* stream, bool enabled)
@@ -36,7 +38,7 @@ void Progress::Draw(std::size_t done, bool final) {
   constexpr int kWidth = 30;
   const double fraction =
       total_ == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total_);
-  const int filled = static_cast<int>(fraction * kWidth + 0.5);
+  const int filled = static_cast<int>(std::lround(fraction * kWidth));
   const double elapsed_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   std::string bar(static_cast<std::size_t>(filled > kWidth ? kWidth : filled), '#');

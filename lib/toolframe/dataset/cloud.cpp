@@ -204,7 +204,8 @@ OrganizedCloud ReadPcd(const std::filesystem::path& path) {
   if (reader.read(file, blob, origin, orientation, version) != 0) {
     throw InputError(file, "DATA", "PCL could not decode the point data (corrupt or truncated)");
   }
-  if (blob.width * blob.height != static_cast<std::uint64_t>(header.points) ||
+  if (static_cast<std::uint64_t>(blob.width) * blob.height !=
+          static_cast<std::uint64_t>(header.points) ||
       blob.data.size() < static_cast<std::size_t>(blob.row_step) * blob.height) {
     throw InputError(file, "DATA", "decoded point data does not match the header");
   }

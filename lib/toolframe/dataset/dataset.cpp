@@ -51,7 +51,7 @@ fs::path Dataset::Resolve(const std::string& relative, const std::string& pointe
   if (const auto why = CheckRelativePath(relative)) {
     throw InputError(manifest_path_.string(), pointer, *why);
   }
-  const fs::path path = root_ / relative;
+  fs::path path = root_ / relative;
   std::error_code ec;
   if (!fs::exists(path, ec)) {
     throw InputError(manifest_path_.string(), pointer, "file \"" + relative + "\" does not exist");
