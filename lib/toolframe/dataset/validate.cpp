@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <mutex>
 #include <thread>
 
 #include "toolframe/core/error.h"
@@ -27,8 +26,8 @@ std::vector<Problem> CheckFrame(const Dataset& dataset, const Frame& frame, bool
       check();
     } catch (const InputError& e) {
       problems.push_back(FromError(e));
-    } catch (
-        const std::exception& e) {  // e.g. bad_alloc from a decoder: still a problem, not a crash
+    } catch (const std::exception& e) {
+      // e.g. bad_alloc from a decoder: still a problem of this frame, not a crash
       problems.push_back({dataset.manifest_path().string(),
                           "/frames/" + std::to_string(frame.index),
                           std::string("cannot read frame: ") + e.what()});
@@ -111,7 +110,7 @@ ValidationReport ValidateDataset(const std::filesystem::path& dir, const Validat
   const Dataset& dataset = *opened;
   report.frames = dataset.size();
 
-  // Calibration size vs. the sensor's declared use is checked per frame; here the decoding fan-out.
+  // Frames are checked in parallel; each writes only its own slot, merged in frame order below.
   const unsigned hardware = std::max(1u, std::thread::hardware_concurrency());
   const std::size_t threads = std::min<std::size_t>(
       options.threads > 0 ? static_cast<std::size_t>(options.threads) : hardware,
