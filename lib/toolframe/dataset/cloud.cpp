@@ -101,6 +101,9 @@ PcdHeader ParsePcdHeader(std::string_view bytes, const std::string& file) {
       return v;
     };
     if (key == "VERSION" || key == "VIEWPOINT") {
+      // VIEWPOINT is metadata: real captures carry arbitrary ones (PCL's table scene has a 180
+      // degree rotation with its points in front of the camera), so points are taken as
+      // camera-frame.
       continue;
     } else if (key == "FIELDS") {
       header.fields.assign(t.begin() + 1, t.end());
