@@ -38,6 +38,7 @@ void CheckImageSize(const Dataset& dataset, const Frame& frame, const std::strin
 // the calibration says rectified: 1) and applies them to every frame's pair.
 class StereoSource {
  public:
+  // Keeps a pointer to `dataset`: the Dataset must outlive the source (and not be moved from).
   StereoSource(const Dataset& dataset, const std::string& sensor);
   ~StereoSource();
   StereoSource(StereoSource&&) noexcept;
