@@ -20,6 +20,7 @@
 namespace toolframe::camera {
 namespace {
 using internal::DistortionToCv;
+using internal::OneLine;
 using internal::ToCv;
 
 // The text is checked against the YAML subset below before OpenCV parses it, because OpenCV
@@ -31,23 +32,6 @@ using internal::ToCv;
 // quoted strings), so every file OpenCV writes for a calibration passes.
 constexpr std::size_t kMaxLineChars = 4096;
 constexpr std::size_t kMaxIndentChars = 256;
-
-std::string OneLine(const std::string& text) {
-  std::string out;
-  bool space = false;
-  for (char c : text) {
-    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
-    if (c == ' ') {
-      if (!space && !out.empty()) out += ' ';
-      space = true;
-    } else {
-      out += c;
-      space = false;
-    }
-  }
-  while (!out.empty() && out.back() == ' ') out.pop_back();
-  return out;
-}
 
 // A one-line reason from an OpenCV exception. Parse errors carry "(LINE): message" in `func`.
 std::string CvReason(const cv::Exception& e) {

@@ -11,14 +11,8 @@
 namespace toolframe::camera {
 namespace {
 using internal::DistortionToCv;
+using internal::OneLine;
 using internal::ToCv;
-
-std::string OneLine(std::string text) {
-  for (char& c : text) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  return text;
-}
 
 Eigen::Matrix3d ToEigen3(const cv::Mat& m) {
   Eigen::Matrix3d out;
