@@ -85,6 +85,23 @@ TEST(ParseManifest, DirectAndChainedPosesMustAgree) {
   EXPECT_EQ(Catch(j).pointer(), "/frames/0/camera_from_hand");
 }
 
+TEST(ParseManifest, DemonstrationFramesNeedNoHandPose) {
+  json j = Minimal();
+  j["frames"][0].erase("camera_from_hand");
+  EXPECT_NE(Catch(j).reason().find("chain is incomplete"), std::string::npos);
+  j["frames"][0]["demonstration"] = true;
+  const Manifest m = ParseManifest(j, "dataset.json");
+  EXPECT_TRUE(m.frames[0].demonstration);
+  EXPECT_FALSE(m.frames[0].has_hand_pose);
+  // A demonstration frame that does give a pose keeps it.
+  j["frames"][0]["camera_from_hand"] = Minimal()["frames"][0]["camera_from_hand"];
+  EXPECT_TRUE(ParseManifest(j, "dataset.json").frames[0].has_hand_pose);
+  // The flag is a boolean, not a truthy value.
+  j["frames"][0]["demonstration"] = 1;
+  EXPECT_EQ(Catch(j).pointer(), "/frames/0/demonstration");
+  EXPECT_TRUE(ParseManifest(Minimal(), "dataset.json").frames[0].has_hand_pose);
+}
+
 TEST(ParseManifest, FrameToolOverridesTheDatasetPriorPerKey) {
   json j = Minimal();
   j["tool"] = {{"name", "drill"}, {"tip_length_m", 0.07}, {"tip_diameter_m", 0.006}};

@@ -214,6 +214,32 @@ TEST(Render, TextureAndBackgroundImage) {
   }
 }
 
+TEST(Render, TexturesAreDecodedFromSrgbUnlessToldOtherwise) {
+  const Intrinsics k = SmallCamera();
+  // A uniform mid-grey photo, lit by ambient 1 (its own colour) and encoded with gamma 2.2.
+  TriangleMesh quad = MakeQuad(0.6, 0.6);
+  quad.texture = ImageRgb8{4, 4, std::vector<std::uint8_t>(4 * 4 * 3, 128)};
+  Lighting lighting;
+  lighting.ambient_rgb = {1, 1, 1};
+  lighting.lights.clear();
+  Material material;
+  material.specular = 0.0f;
+  const Rigid3 pose(
+      Eigen::Quaterniond(Eigen::AngleAxisd(3.14159265358979, Eigen::Vector3d::UnitX())),
+      Eigen::Vector3d(0, 0, 1));
+  for (const bool srgb : {true, false}) {
+    RendererOptions options;
+    options.srgb_textures = srgb;
+    Renderer renderer(k.width_px, k.height_px, options);
+    const int mesh = renderer.AddMesh(quad);
+    const RenderedView view = renderer.Render(k, {{mesh, pose, material, 1}}, lighting);
+    const double got = view.rgb[3 * At(view, k.width_px / 2, k.height_px / 2)];
+    // sRGB 128 -> linear 0.2158 -> ^(1/2.2) -> 127.1; as linear albedo 0.502 -> ^(1/2.2) -> 186.4.
+    // 1.5 levels: 8-bit rounding at the texture, the shader output and llvmpipe's sRGB table.
+    EXPECT_NEAR(got, srgb ? 127.1 : 186.4, 1.5) << "srgb " << srgb;
+  }
+}
+
 TEST(Render, SameInputGivesTheSameBytes) {
   const Intrinsics k = SmallCamera();
   Renderer renderer(k.width_px, k.height_px);

@@ -83,6 +83,57 @@ TEST(SynthMotionTip, TruthHoldsThroughTheLoaderForTheDrillAndAMesh) {
   }
 }
 
+TEST(SynthMotionTip, DemonstrationsMoveTheTipInAPlaneWithoutAHandPose) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "demo";
+  MotionTipOptions options = SmallMotion("screwdriver", 4);
+  options.count = 1;
+  options.demonstrations = 1;
+  options.frames = 30;
+  WriteMotionTipDataset(options, out);
+  const dataset::Dataset data = dataset::Dataset::Open(out);
+  const dataset::Truth truth = dataset::ReadTruth(out / "truth.json");
+  const camera::PinholeCamera& camera = data.MonoCalibrationOf("camera");
+  EXPECT_TRUE(truth.HandFromTip("s000").has_value());
+  EXPECT_FALSE(truth.HandFromTip("d000").has_value()) << "a demonstrator's grasp has no truth";
+  std::vector<Eigen::Vector3d> tips, axes;
+  for (const dataset::Frame& frame : data.manifest().frames) {
+    EXPECT_EQ(frame.demonstration, frame.grasp == "d000");
+    EXPECT_EQ(frame.has_hand_pose, !frame.demonstration);
+    if (!frame.demonstration) continue;
+    const dataset::TruthFrame* t = truth.FindFrame(frame.id);
+    ASSERT_NE(t, nullptr);
+    EXPECT_LT((camera.Project(*t->tip_in_camera) - t->tip_px.at("image")).norm(), 0.01);
+    tips.push_back(*t->tip_in_camera);
+    axes.push_back(*t->axis_in_camera);
+  }
+  ASSERT_EQ(tips.size(), 30u);
+  // The tip stays in one plane: the smallest singular value of the centred positions is the
+  // plane's RMS residual; 1e-6 m is far below the strokes' centimetres and above the truth's
+  // 17-digit rounding.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : tips) mean += p / static_cast<double>(tips.size());
+  Eigen::MatrixXd centred(3, static_cast<Eigen::Index>(tips.size()));
+  for (std::size_t i = 0; i < tips.size(); ++i)
+    centred.col(static_cast<Eigen::Index>(i)) = tips[i] - mean;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeFullU);
+  const Eigen::Vector3d s = svd.singularValues() / std::sqrt(static_cast<double>(tips.size()));
+  EXPECT_LT(s(2), 1e-6);
+  EXPECT_GT(s(1), 0.005) << "the strokes span the plane in two directions";
+  // The tool turns about the plane's normal only: its axis keeps its angle to the normal (1e-9:
+  // rotations composed in double precision); and it does turn (the waving of the first second).
+  const Eigen::Vector3d normal = svd.matrixU().col(2);
+  double turned = 0.0;
+  for (const Eigen::Vector3d& a : axes) {
+    EXPECT_NEAR(a.dot(normal), axes[0].dot(normal), 1e-9);
+    turned = std::max(turned, std::acos(std::clamp(a.dot(axes[0]), -1.0, 1.0)));
+  }
+  EXPECT_GT(turned, 10.0 * M_PI / 180.0);
+  dataset::ValidateOptions validate;
+  validate.progress = false;
+  EXPECT_TRUE(dataset::ValidateDataset(out, validate).ok());
+}
+
 TEST(SynthMotionTip, SameSeedSameBytes) {
   TempDir tmp;
   WriteMotionTipDataset(SmallMotion("file", 9), tmp.path() / "a");
@@ -98,7 +149,14 @@ TEST(SynthMotionTip, BadOptions) {
            {[](MotionTipOptions& o) { o.frames = 1; }, "--frames"},
            {[](MotionTipOptions& o) { o.fps = 0; }, "--fps"},
            {[](MotionTipOptions& o) { o.rotation_amplitude_deg = 120; },
-            "--rotation-amplitude-deg"}}) {
+            "--rotation-amplitude-deg"},
+           {[](MotionTipOptions& o) { o.count = 0; }, "--count"},
+           {[](MotionTipOptions& o) { o.demonstrations = -1; }, "--demonstrations"},
+           {[](MotionTipOptions& o) {
+              o.image_format = "jpg";
+              o.jpeg_quality = 0;
+            },
+            "--jpeg-quality"}}) {
     MotionTipOptions o = SmallMotion("drill", 1);
     edit(o);
     try {

@@ -227,8 +227,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_cmd->add_option("--bit-length-m", st.bit_length_m, "Drill bit length, m");
   stereo_tip_cmd->add_option("--bit-diameter-m", st.bit_diameter_m, "Drill bit diameter, m");
   stereo_tip_cmd
-      ->add_option("--image-format", st.image_format, "png (lossless) or jpg (quality 95)")
+      ->add_option("--image-format", st.image_format, "png (lossless) or jpg (--jpeg-quality)")
       ->check(CLI::IsMember({"png", "jpg"}));
+  stereo_tip_cmd->add_option("--jpeg-quality", st.jpeg_quality, "JPEG quality, 1..100");
   stereo_tip_cmd->add_option("--clutter-min", st.clutter_min, "Fewest clutter objects per view");
   stereo_tip_cmd->add_option("--clutter-max", st.clutter_max, "Most clutter objects per view");
   stereo_tip_cmd->add_option("--assets", synth_assets,
@@ -241,7 +242,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   synth::MotionTipOptions& mt = motion_tip.options;
   motion_tip_cmd->add_option("--out", motion_tip.out_dir, "New (or empty) output folder")
       ->required();
-  motion_tip_cmd->add_option("--count", mt.count, "Sequences (one grasp each)");
+  motion_tip_cmd->add_option("--count", mt.count, "Robot sequences (one grasp each)");
+  motion_tip_cmd->add_option("--demonstrations", mt.demonstrations,
+                             "Human demonstration sequences after them (no hand pose)");
   motion_tip_cmd->add_option("--seed", mt.seed, "Random seed: the same seed gives the same bytes");
   motion_tip_cmd->add_option("--name", mt.name, "The dataset's name (default motion-tip-seed<S>)");
   motion_tip_cmd->add_option("--frames", mt.frames, "Frames per sequence");
@@ -258,6 +261,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                              "Move the camera around the hand by up to +- this (0: static)");
   motion_tip_cmd->add_option("--image-format", mt.image_format, "png or jpg")
       ->check(CLI::IsMember({"png", "jpg"}));
+  motion_tip_cmd->add_option("--jpeg-quality", mt.jpeg_quality, "JPEG quality, 1..100");
   motion_tip_cmd->add_option("--clutter-min", mt.clutter_min, "Fewest clutter objects");
   motion_tip_cmd->add_option("--clutter-max", mt.clutter_max, "Most clutter objects");
   motion_tip_cmd->add_option("--assets", synth_assets, "As for stereo-tip");
@@ -286,6 +290,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   flap_depth_cmd->add_flag("--pcd", fd.write_pcd, "Also write organized clouds (binary PCD)");
   flap_depth_cmd->add_option("--image-format", fd.image_format, "Colour images: png or jpg")
       ->check(CLI::IsMember({"png", "jpg"}));
+  flap_depth_cmd->add_option("--jpeg-quality", fd.jpeg_quality, "JPEG quality, 1..100");
   flap_depth_cmd->add_option("--assets", synth_assets, "As for stereo-tip");
 
   std::vector<std::string> reversed(args.rbegin(), args.rend() - (args.empty() ? 0 : 1));

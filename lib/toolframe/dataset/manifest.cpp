@@ -164,6 +164,8 @@ Frame ParseFrame(std::size_t index, const JsonView& view, const Manifest& manife
   }
   if (files) CheckFileRoles(sensor, frame, *files);
 
+  if (const auto demonstration = view.Find("demonstration"))
+    frame.demonstration = demonstration->Bool();
   frame.base_from_hand = FindRigid(view, "base_from_hand");
   frame.base_from_camera = FindRigid(view, "base_from_camera");
   const std::optional<Rigid3> camera_from_hand = FindRigid(view, "camera_from_hand");
@@ -187,6 +189,8 @@ Frame ParseFrame(std::size_t index, const JsonView& view, const Manifest& manife
       frame.camera_from_hand = *camera_from_hand;
     } else if (chained) {
       frame.camera_from_hand = *chained;
+    } else if (frame.demonstration) {
+      frame.has_hand_pose = false;
     } else {
       std::string missing;
       if (!frame.base_from_hand) {
@@ -196,9 +200,12 @@ Frame ParseFrame(std::size_t index, const JsonView& view, const Manifest& manife
       }
       view.Fail(
           "camera-from-hand chain is incomplete: give camera_from_hand, or base_from_hand with "
-          "base_from_camera; missing " +
+          "base_from_camera (or mark a human demonstration with \"demonstration\": true); "
+          "missing " +
           missing);
     }
+  } else {
+    frame.has_hand_pose = false;
   }
 
   frame.tool = manifest.tool;

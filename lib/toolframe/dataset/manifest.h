@@ -77,6 +77,10 @@ struct Frame {
   std::optional<Rigid3> base_from_hand;    // as given
   std::optional<Rigid3> base_from_camera;  // as given on the frame (else the sensor's static one)
   Rigid3 camera_from_hand;                 // resolved chain (camera sensors); identity for tactile
+  // "demonstration": true: a human demonstrates with the tool (paper 2, sec. IV); no robot hand
+  // holds it, so the chain is optional and camera_from_hand is identity unless given.
+  bool demonstration = false;
+  bool has_hand_pose = true;  // false for tactile frames and demonstration frames without a chain
   ToolPrior tool;                          // dataset's prior merged with the frame's override
   std::vector<double> joint_positions_rad;
   std::optional<Eigen::Vector3d> target_in_camera;

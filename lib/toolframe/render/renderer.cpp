@@ -130,7 +130,7 @@ GLuint Link(const char* vertex, const char* fragment) {
   return program;
 }
 
-GLuint UploadTexture(const ImageRgb8& image) {
+GLuint UploadTexture(const ImageRgb8& image, bool srgb) {
   GLuint texture = 0;
   glGenTextures(1, &texture);
   glBindTexture(GL_TEXTURE_2D, texture);
@@ -145,7 +145,7 @@ GLuint UploadTexture(const ImageRgb8& image) {
         flipped.begin() +
             static_cast<std::ptrdiff_t>(row * static_cast<std::size_t>(image.height - 1 - y)));
   }
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, image.width, image.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
+  glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8 : GL_RGB8, image.width, image.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
                flipped.data());
   glGenerateMipmap(GL_TEXTURE_2D);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
@@ -305,7 +305,7 @@ int Renderer::AddMesh(const TriangleMesh& mesh) {
                mesh.indices.data(), GL_STATIC_DRAW);
   gpu.index_count = static_cast<GLsizei>(mesh.indices.size());
   if (mesh.texture && !mesh.uvs.empty()) {
-    gpu.texture = UploadTexture(*mesh.texture);
+    gpu.texture = UploadTexture(*mesh.texture, r.options.srgb_textures);
     gpu.has_texture = true;
   }
   glBindVertexArray(0);
@@ -330,7 +330,7 @@ void Renderer::SetBackground(const ImageRgb8& image) {
   Impl& r = *impl_;
   r.MakeCurrent();
   if (r.background_texture != 0) glDeleteTextures(1, &r.background_texture);
-  r.background_texture = UploadTexture(image);
+  r.background_texture = UploadTexture(image, false);
   CheckGl("SetBackground");
 }
 

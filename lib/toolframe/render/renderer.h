@@ -76,6 +76,10 @@ struct RendererOptions {
   // Colour encoding: the shader's linear result raised to 1/gamma (2.2: a display-like image;
   // 1.0: linear). The sensor model adds its own response on top.
   double gamma = 2.2;
+  // Mesh textures are sRGB-encoded images (photos, glTF base colours): decoded to linear albedo
+  // before shading and filtering (GL_SRGB8), so that a lit photo keeps its tones. false: texels
+  // are linear albedo as given. The background image is never decoded (it is shown as is).
+  bool srgb_textures = true;
 };
 
 // One OpenGL context and its framebuffer of a fixed size. Not thread-safe: use it from one thread

@@ -145,6 +145,7 @@ std::string FlapDepthOptions::Problem() const {
   if (!(grasp_range_deg >= 0.0 && grasp_range_deg <= 30.0))
     return "--grasp-range-deg: must be in [0, 30]";
   if (image_format != "png" && image_format != "jpg") return "--image-format: png or jpg";
+  if (jpeg_quality < 1 || jpeg_quality > 100) return "--jpeg-quality: must be in 1..100";
   return "";
 }
 
@@ -275,7 +276,7 @@ SynthSummary WriteFlapDepthDataset(const FlapDepthOptions& options, const fs::pa
       const std::string color_file = "color/" + id + "." + options.image_format;
       const std::string label_file = "truth/labels/" + id + ".png";
       WriteDepthPng(temp / depth_file, view.depth_m, k.width_px, k.height_px, kDepthScale);
-      WriteImage(temp / color_file, view.rgb, k.width_px, k.height_px);
+      WriteImage(temp / color_file, view.rgb, k.width_px, k.height_px, options.jpeg_quality);
       WriteLabels(temp / label_file, view.labels, k.width_px, k.height_px);
       nlohmann::ordered_json files = {{"depth", depth_file}, {"color", color_file}};
       if (options.write_pcd) {

@@ -27,7 +27,9 @@ using render::TriangleMesh;
 }  // namespace
 
 std::string MotionTipOptions::Problem() const {
-  if (count < 1 || count > 10000) return "--count: must be in 1..10000";
+  if (count < 0 || count > 10000) return "--count: must be in 0..10000";
+  if (demonstrations < 0 || demonstrations > 10000) return "--demonstrations: must be in 0..10000";
+  if (count + demonstrations < 1) return "--count: need at least one sequence (or --demonstrations)";
   if (frames < 2 || frames > 100000) return "--frames: must be in 2..100000";
   if (!(fps > 0.0 && fps <= 1000.0)) return "--fps: must be in (0, 1000]";
   static const char* kTools[] = {"drill",     "screwdriver",      "file",
@@ -44,7 +46,7 @@ std::string MotionTipOptions::Problem() const {
   if (!(rotation_amplitude_deg >= 0.0 && rotation_amplitude_deg <= 90.0)) {
     return "--rotation-amplitude-deg: must be in [0, 90]";
   }
-  return CheckImageFormatAndClutter(image_format, clutter_min, clutter_max);
+  return CheckImageFormatAndClutter(image_format, jpeg_quality, clutter_min, clutter_max);
 }
 
 SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::path& out_dir) {
@@ -63,11 +65,13 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
   const int body = renderer.AddMesh(held.body);
   const int tip_part = renderer.AddMesh(held.tip_part);
   const int hand = renderer.AddMesh(Hand());
+  const int human_hand = renderer.AddMesh(HumanHand());
   std::vector<int> clutter;
   clutter.reserve(assets.clutter_meshes.size() + 2);
   for (const TriangleMesh& m : assets.clutter_meshes) clutter.push_back(renderer.AddMesh(m));
   clutter.push_back(renderer.AddMesh(render::MakeSphere(0.04, 32)));
   clutter.push_back(renderer.AddMesh(render::MakeBox({0.1, 0.06, 0.04})));
+  const Backdrops backdrops = AddBackdrops(&renderer, assets.photos);
 
   const fs::path temp = BeginDataset(out_dir, {"images", "calib", "truth/labels"});
   camera::WriteMonoCalibration(temp / "calib" / "camera.yaml", ToPinhole(k));
@@ -78,13 +82,16 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
   SynthSummary summary;
   Random master(options.seed);
   int index = 0;
-  for (int sequence = 0; sequence < options.count; ++sequence) {
+  for (int sequence = 0; sequence < options.count + options.demonstrations; ++sequence) {
     Random random(master.Next());
-    const std::string grasp_id = Id("s", sequence, 3);
+    const bool demonstration = sequence >= options.count;
+    const std::string grasp_id = demonstration ? Id("d", sequence - options.count, 3)
+                                               : Id("s", sequence, 3);
     const double grasp_angle = random.Uniform(-1.0, 1.0) * options.grasp_range_deg * kDeg;
     const Rigid3 hand_from_tool = HandFromTool(held, grasp_angle, Eigen::Vector3d::Zero());
     const Rigid3 hand_from_tip = hand_from_tool * held.tool_from_tip;
-    grasps[grasp_id] = {{"hand_from_tip", Matrix(hand_from_tip)}};
+    // A demonstrator's grasp is no robot hand's: no hand_from_tip for it.
+    if (!demonstration) grasps[grasp_id] = {{"hand_from_tip", Matrix(hand_from_tip)}};
 
     // The static scene: clutter 25-70 cm behind the hand, light, background, sensor.
     const double hand_z = random.Uniform(0.4, 0.55);
@@ -112,6 +119,26 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
     const double a2 = 0.5 * amplitude * random.Uniform(0.6, 1.0);
     const double f1 = random.Uniform(0.35, 0.6), f2 = random.Uniform(0.6, 0.9);
     const double phase = random.Uniform(0, 2 * kPi);
+    // Demonstrations: the task plane through the tip's mean position, its normal within 30 degrees
+    // of the optical axis; brushing strokes back and forth (u) and up and down (v) in it, and the
+    // tool turned about the plane's normal, strongly during the first second (the protocol of
+    // sec. IV: "the human rotating the tool so that the tip moves rapidly"), gently after.
+    const Eigen::Vector3d normal =
+        (Aa(random.Uniform(-30, 30) * kDeg, Eigen::Vector3d::UnitX()) *
+         Aa(random.Uniform(-30, 30) * kDeg, Eigen::Vector3d::UnitY()) * -Eigen::Vector3d::UnitZ())
+            .normalized();
+    const Eigen::Vector3d u = normal.unitOrthogonal();
+    const Eigen::Vector3d v = normal.cross(u);
+    const double stroke = random.Uniform(0.1, 0.2) * hand_z * k.width_px / k.fx_px;
+    const double lift = random.Uniform(0.05, 0.12) * hand_z * k.height_px / k.fy_px;
+    const double stroke_hz = random.Uniform(0.6, 1.2), lift_hz = random.Uniform(0.3, 0.7);
+    const double wave_deg = random.Uniform(25, 40), turn_deg = random.Uniform(5, 15);
+    // The strokes' centre moved from the tip's mean toward the hand, so that the demonstrator's
+    // hand enters the view too (paper 2, Fig. 7).
+    Eigen::Vector3d toward_hand = -0.3 * (r0 * hand_from_tip.translation);
+    toward_hand -= toward_hand.dot(normal) * normal;
+    const Eigen::Vector3d stroke_centre =
+        Eigen::Vector3d(0.5 * tip_mean.x(), 0.5 * tip_mean.y(), tip_mean.z()) - toward_hand;
     std::vector<DrawItem> scene;
     const int clutter_count = random.Integer(options.clutter_min, options.clutter_max);
     for (int c = 0; c < clutter_count; ++c) {
@@ -125,6 +152,9 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
                                               random.Uniform(-0.3, 0.3) * cz, cz)),
                        m, static_cast<std::uint16_t>(kLabelClutter + c)});
     }
+    // The photo on a wall behind the clutter: it moves with the static scene when the camera
+    // orbits; the screen backdrop only fills what the wall does not cover.
+    scene.push_back(BackdropItem(backdrops, random, k, hand_z + 0.8));
     const render::Lighting lighting = RandomLighting(random, 0.15, 0.35, 3);
     renderer.SetBackground(Crop(assets.photos[static_cast<std::size_t>(random.Integer(0, 2))],
                                 random, k.width_px, k.height_px));
@@ -147,8 +177,18 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       // The hand in the world frame (= the camera's frame at t = 0); with a moving camera the
       // camera orbits the hand's mean position (yaw and pitch of up to the option's amplitude),
       // so the static scene moves in the image too.
-      const Rigid3 world_from_hand(
+      Rigid3 world_from_hand(
           r0 * wrist, hand_centre + Eigen::Vector3d(0.01 * std::sin(2 * kPi * 0.3 * t), 0, 0));
+      if (demonstration) {
+        const double turn =
+            (turn_deg + (wave_deg - turn_deg) * std::exp(-t / 0.7)) * kDeg *
+            std::sin(2 * kPi * 1.3 * t);
+        const Eigen::Vector3d tip_at = stroke_centre + stroke * std::sin(2 * kPi * stroke_hz * t) * u +
+                                       lift * std::sin(2 * kPi * lift_hz * t + phase) * v;
+        const Rigid3 world_from_tip(Aa(turn, normal) * r0 * hand_from_tip.RotationMatrix(),
+                                    tip_at);
+        world_from_hand = world_from_tip * hand_from_tip.Inverse();
+      }
       Rigid3 camera_from_world = Rigid3::Identity();
       if (options.camera_orbit_deg > 0.0) {
         const double amp = options.camera_orbit_deg * kDeg;
@@ -164,7 +204,7 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
         item.camera_from_object = camera_from_world * item.camera_from_object;
       items.push_back({body, camera_from_hand * hand_from_tool, tool_material, kLabelToolBody});
       items.push_back({tip_part, camera_from_hand * hand_from_tool, metal, kLabelTip});
-      items.push_back({hand, camera_from_hand, Material{}, kLabelHand});
+      items.push_back({demonstration ? human_hand : hand, camera_from_hand, Material{}, kLabelHand});
       render::RenderedView view = renderer.Render(k, items, lighting);
       const Rigid3 camera_from_tip = camera_from_hand * hand_from_tip;
       const Eigen::Vector3d tip = camera_from_tip.translation;
@@ -175,7 +215,7 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       const std::string id = Id("", index, 5);
       const std::string image_file = "images/" + id + "." + options.image_format;
       const std::string label_file = "truth/labels/" + id + ".png";
-      WriteImage(temp / image_file, view.rgb, k.width_px, k.height_px);
+      WriteImage(temp / image_file, view.rgb, k.width_px, k.height_px, options.jpeg_quality);
       WriteLabels(temp / label_file, view.labels, k.width_px, k.height_px);
       nlohmann::ordered_json frame;
       frame["id"] = id;
@@ -183,7 +223,11 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       frame["sensor"] = "camera";
       frame["grasp"] = grasp_id;
       frame["files"] = {{"image", image_file}};
-      frame["camera_from_hand"] = Matrix(camera_from_hand);
+      if (demonstration) {
+        frame["demonstration"] = true;
+      } else {
+        frame["camera_from_hand"] = Matrix(camera_from_hand);
+      }
       frames.push_back(frame);
       nlohmann::ordered_json tf;
       tf["id"] = id;

@@ -12,7 +12,11 @@
 namespace toolframe::synth {
 
 struct MotionTipOptions {
-  int count = 1;           // sequences: one grasp each
+  int count = 1;           // robot sequences: one grasp each (0 allowed with demonstrations)
+  // Human demonstration sequences after the robot's (paper 2, sec. IV): a human hand moves the
+  // tool in a task plane (brushing strokes, after a first second of waving it to draw attention);
+  // frames marked "demonstration": true, with no hand pose; truth gives the tip per frame.
+  int demonstrations = 0;
   std::uint64_t seed = 1;  // same seed, same bytes
   std::string name;        // the manifest's name; "" = "motion-tip-seed<seed>"
   int frames = 60;         // frames per sequence
@@ -31,6 +35,7 @@ struct MotionTipOptions {
   // around the hand" is the equivalent view of the same estimation problem).
   double camera_orbit_deg = 0.0;
   std::string image_format = "png";
+  int jpeg_quality = 95;              // with image_format "jpg", 1..100
   int clutter_min = 2;
   int clutter_max = 6;
   std::filesystem::path assets_dir;  // as StereoTipOptions::assets_dir

@@ -74,6 +74,68 @@ TriangleMesh Hand() {
   return m;
 }
 
+TriangleMesh HumanHand() {
+  TriangleMesh m = render::MakeBox({0.09, 0.085, 0.03});
+  render::Paint(&m, {0.80f, 0.60f, 0.48f});
+  for (int i = 0; i < 3; ++i) {
+    const double x = -0.028 + 0.028 * i;
+    TriangleMesh finger = render::Transformed(render::MakeCylinder(0.009, 0.075, 16),
+                                              Translation({x, 0.036, 0.045}));
+    render::Append(&finger, render::Transformed(render::MakeBox({0.018, 0.03, 0.018}),
+                                                Translation({x, 0.018, 0.085})));
+    render::Paint(&finger, {0.78f, 0.57f, 0.45f});
+    render::Append(&m, finger);
+  }
+  TriangleMesh thumb = render::Transformed(render::MakeCylinder(0.011, 0.06, 16),
+                                           Translation({0.0, -0.036, 0.04}));
+  render::Paint(&thumb, {0.80f, 0.60f, 0.48f});
+  render::Append(&m, thumb);
+  TriangleMesh forearm =
+      render::Transformed(render::MakeCylinder(0.04, 0.28, 32), Translation({0, 0, -0.17}));
+  render::Paint(&forearm, {0.2f, 0.3f, 0.55f});  // a sleeve
+  render::Append(&m, forearm);
+  return m;
+}
+
+Backdrops AddBackdrops(render::Renderer* renderer, const std::vector<cv::Mat>& photos) {
+  Backdrops backdrops;
+  for (const cv::Mat& photo : photos) {
+    const double height = kBackdropWidthM * photo.rows / photo.cols;
+    TriangleMesh wall = render::MakeQuad(kBackdropWidthM, height);
+    render::ImageRgb8 texture{photo.cols, photo.rows, {}};
+    const cv::Mat continuous = photo.isContinuous() ? photo : photo.clone();
+    texture.rgb.assign(continuous.data, continuous.data + continuous.total() * 3);
+    wall.texture = std::move(texture);
+    backdrops.meshes.push_back(renderer->AddMesh(wall));
+    backdrops.height_m.push_back(height);
+  }
+  return backdrops;
+}
+
+render::DrawItem BackdropItem(const Backdrops& backdrops, Random& random,
+                              const render::Intrinsics& k, double min_depth_m) {
+  const int which = random.Integer(0, static_cast<int>(backdrops.meshes.size()) - 1);
+  const double cover = random.Uniform(0.55, 0.9);
+  const double depth =
+      std::max(min_depth_m, cover * kBackdropWidthM * k.fx_px / static_cast<double>(k.width_px));
+  const double seen_w = depth * k.width_px / k.fx_px;
+  const double seen_h = depth * k.height_px / k.fy_px;
+  const double spare_w = std::max(0.0, kBackdropWidthM - seen_w) / 2;
+  const double spare_h =
+      std::max(0.0, backdrops.height_m[static_cast<std::size_t>(which)] - seen_h) / 2;
+  // The quad's +y is the texture's up and the camera's y points down: turned by pi about x, so
+  // that the photo is upright and faces the camera; then tilted and rolled a little.
+  const Eigen::Matrix3d r = Aa(random.Uniform(-15, 15) * kDeg, Eigen::Vector3d::UnitY()) *
+                            Aa(random.Uniform(-15, 15) * kDeg, Eigen::Vector3d::UnitX()) *
+                            Aa(random.Uniform(-5, 5) * kDeg, Eigen::Vector3d::UnitZ()) *
+                            Aa(kPi, Eigen::Vector3d::UnitX());
+  const Eigen::Vector3d centre(random.Uniform(-0.6, 0.6) * spare_w,
+                               random.Uniform(-0.6, 0.6) * spare_h, depth);
+  render::Material matte;
+  matte.specular = 0.03f;
+  return {backdrops.meshes[static_cast<std::size_t>(which)], Rigid3(r, centre), matte, 0};
+}
+
 Rigid3 HandFromDrill(double angle_rad, const Eigen::Vector3d& jitter_m) {
   const Eigen::Matrix3d nominal = Aa(-kPi / 2, Eigen::Vector3d::UnitZ());  // y_D -> x_H
   const Eigen::Matrix3d r = Aa(angle_rad, Eigen::Vector3d::UnitX()) * nominal;
@@ -105,14 +167,15 @@ nlohmann::ordered_json Matrix(const Rigid3& t) {
 
 nlohmann::ordered_json Vector(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-void WriteImage(const fs::path& path, const std::vector<std::uint8_t>& rgb, int width, int height) {
+void WriteImage(const fs::path& path, const std::vector<std::uint8_t>& rgb, int width, int height,
+                int jpeg_quality) {
   cv::Mat image(height, width, CV_8UC3, const_cast<std::uint8_t*>(rgb.data()));
   cv::Mat bgr;
   cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
   std::vector<std::uint8_t> bytes;
   const bool jpeg = path.extension() == ".jpg";
   cv::imencode(jpeg ? ".jpg" : ".png", bgr, bytes,
-               jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 95} : std::vector<int>{});
+               jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, jpeg_quality} : std::vector<int>{});
   WriteFileAtomic(path,
                   std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
@@ -156,9 +219,10 @@ std::string CheckCamera(int width_px, int height_px, double focal_px) {
   return "";
 }
 
-std::string CheckImageFormatAndClutter(const std::string& image_format, int clutter_min,
-                                       int clutter_max) {
+std::string CheckImageFormatAndClutter(const std::string& image_format, int jpeg_quality,
+                                       int clutter_min, int clutter_max) {
   if (image_format != "png" && image_format != "jpg") return "--image-format: png or jpg";
+  if (jpeg_quality < 1 || jpeg_quality > 100) return "--jpeg-quality: must be in 1..100";
   if (clutter_min < 0 || clutter_max < clutter_min || clutter_max > 20) {
     return "--clutter: need 0 <= min <= max <= 20";
   }

@@ -30,6 +30,8 @@ render::TriangleMesh DrillBit(double length_m, double diameter_m);
 // A gripper hand in its frame H: palm in the z = 0 plane (z out of the palm), wrist along -z,
 // fingers closing around a handle that runs along x at z = 0.045.
 render::TriangleMesh Hand();
+// A human demonstrator's hand and forearm (skin and sleeve colours), the same grip as Hand().
+render::TriangleMesh HumanHand();
 // hand_from_drill for a grasp: the handle centre at (0, 0, 0.045) in the hand (plus jitter), the
 // handle along x_H, the bit along z_H (out of the palm), turned by `angle` about the handle axis.
 Rigid3 HandFromDrill(double angle_rad, const Eigen::Vector3d& jitter_m);
@@ -77,8 +79,9 @@ render::ImageRgb8 Crop(const cv::Mat& rgb, Random& random, int width, int height
 nlohmann::ordered_json Matrix(const Rigid3& t);
 nlohmann::ordered_json Vector(const Eigen::Vector3d& v);
 // PNG or JPEG (by extension, quality 95), through WriteFileAtomic.
+// PNG, or JPEG of the given quality when the path ends in .jpg.
 void WriteImage(const std::filesystem::path& path, const std::vector<std::uint8_t>& rgb, int width,
-                int height);
+                int height, int jpeg_quality = 95);
 void WriteLabels(const std::filesystem::path& path, const std::vector<std::uint16_t>& labels,
                  int width, int height);
 // Whether the tip is seen in a view: some pixel within 2 px of its projection carries
@@ -92,14 +95,28 @@ std::string Id(const std::string& prefix, int number, int digits);
 // Why the image options are unusable ("--flag: reason"), or "".
 std::string CheckCamera(int width_px, int height_px, double focal_px);
 // Likewise for --image-format and --clutter-min/--clutter-max.
-std::string CheckImageFormatAndClutter(const std::string& image_format, int clutter_min,
-                                       int clutter_max);
+std::string CheckImageFormatAndClutter(const std::string& image_format, int jpeg_quality,
+                                       int clutter_min, int clutter_max);
 // A pinhole with square pixels and the principal point at the image centre.
 render::Intrinsics CentredIntrinsics(int width_px, int height_px, double focal_px);
 camera::PinholeCamera ToPinhole(const render::Intrinsics& k);
 
 // A random matte colour (no vertex colours) with a random specular weight up to `max_specular`.
 render::Material RandomMaterial(Random& random, double lo, double hi, double max_specular);
+
+// The background photos as textured walls: real depth behind the scene (so the photo has
+// disparity and parallax, and moves when the camera moves), lit like the rest of the scene.
+struct Backdrops {
+  std::vector<int> meshes;        // one quad per photo, kBackdropWidthM wide, the photo's aspect
+  std::vector<double> height_m;
+};
+inline constexpr double kBackdropWidthM = 3.0;
+Backdrops AddBackdrops(render::Renderer* renderer, const std::vector<cv::Mat>& photos);
+// A random wall (label 0, background) facing the camera within 15 degrees, at least
+// `min_depth_m` away and far enough that the view covers 55-90 % of its width; shifted at random
+// within what keeps the view covered.
+render::DrawItem BackdropItem(const Backdrops& backdrops, Random& random,
+                              const render::Intrinsics& k, double min_depth_m);
 // Ambient in [ambient_lo, ambient_hi] and 1..max_lights directional lights from the camera's side.
 render::Lighting RandomLighting(Random& random, double ambient_lo, double ambient_hi,
                                 int max_lights);

@@ -150,7 +150,7 @@ std::string StereoTipOptions::Problem() const {
   if (!(bit_diameter_m >= 0.001 && bit_diameter_m <= 0.025 && bit_diameter_m < bit_length_m)) {
     return "--bit-diameter-m: must be in [0.001, 0.025] and below the length";
   }
-  return CheckImageFormatAndClutter(image_format, clutter_min, clutter_max);
+  return CheckImageFormatAndClutter(image_format, jpeg_quality, clutter_min, clutter_max);
 }
 
 SynthSummary WriteStereoTipDataset(const StereoTipOptions& options, const fs::path& out_dir) {
@@ -219,6 +219,7 @@ SynthSummary WriteStereoTipDataset(const StereoTipOptions& options, const fs::pa
   clutter.push_back(renderer.AddMesh(render::MakeSphere(0.04, 32)));
   clutter.push_back(renderer.AddMesh(render::MakeCylinder(0.03, 0.12, 32)));
   clutter.push_back(renderer.AddMesh(render::MakeBox({0.1, 0.06, 0.04})));
+  const Backdrops backdrops = AddBackdrops(&renderer, photos);
 
   const fs::path temp = BeginDataset(out_dir, {"left", "right", "calib", "truth/labels"});
 
@@ -323,6 +324,9 @@ SynthSummary WriteStereoTipDataset(const StereoTipOptions& options, const fs::pa
         items.push_back(
             {mesh, Rigid3(Eigen::Quaterniond(random.Rotation()), position), m, next_label++});
       }
+      // A photo on a wall behind the clutter (10-70 cm behind its farthest); the same photo as a
+      // screen backdrop wherever the wall does not reach (a tilted wall's corner, a raw canvas).
+      items.push_back(BackdropItem(backdrops, random, k, z + 0.7));
       const render::Lighting lighting = RandomLighting(random, 0.12, 0.35, 3);
       renderer.SetBackground(Crop(photos[static_cast<std::size_t>(random.Integer(0, 2))], random,
                                   canvas_left.width_px, canvas_left.height_px));
@@ -359,8 +363,8 @@ SynthSummary WriteStereoTipDataset(const StereoTipOptions& options, const fs::pa
       ApplySensorEffects(effects, k.width_px, k.height_px, &right.rgb, random);
       const std::string left_file = "left/" + id + "." + options.image_format;
       const std::string right_file = "right/" + id + "." + options.image_format;
-      WriteImage(temp / left_file, left.rgb, k.width_px, k.height_px);
-      WriteImage(temp / right_file, right.rgb, k.width_px, k.height_px);
+      WriteImage(temp / left_file, left.rgb, k.width_px, k.height_px, options.jpeg_quality);
+      WriteImage(temp / right_file, right.rgb, k.width_px, k.height_px, options.jpeg_quality);
       const std::string left_labels = "truth/labels/" + id + "_left.png";
       const std::string right_labels = "truth/labels/" + id + "_right.png";
       WriteLabels(temp / left_labels, left.labels, k.width_px, k.height_px);
