@@ -293,6 +293,14 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   flap_depth_cmd->add_option("--jpeg-quality", fd.jpeg_quality, "JPEG quality, 1..100");
   flap_depth_cmd->add_option("--assets", synth_assets, "As for stereo-tip");
 
+  SynthDemosCommand demos;
+  CLI::App* demos_cmd = synth_cmd->add_subcommand(
+      "demos", "The embedded demo datasets (stereo-drill-demo, motion-drill-demo, flap-demo)");
+  demos_cmd->add_option("--out", demos.out_dir, "Folder to write ROOT/<name> into")->required();
+  demos_cmd->add_option("--only", demos.only, "Only this demo")
+      ->check(CLI::IsMember({"stereo-drill-demo", "motion-drill-demo", "flap-demo"}));
+  demos_cmd->add_option("--assets", demos.assets_dir, "As for stereo-tip");
+
   std::vector<std::string> reversed(args.rbegin(), args.rend() - (args.empty() ? 0 : 1));
   try {
     app.parse(reversed);
@@ -344,6 +352,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       pivot_options.inlier_threshold_m = pivot_threshold_mm / 1000.0;
       return RunPivot(pivot_options, out, err);
     }
+    if (demos_cmd->parsed()) return RunSynthDemos(demos, out, err);
     if (flap_depth_cmd->parsed()) {
       flap_depth.options.assets_dir = synth_assets;
       flap_depth.options.noise = !no_noise;

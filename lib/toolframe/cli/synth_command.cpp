@@ -5,6 +5,7 @@
 #include "toolframe/cli/app.h"
 #include "toolframe/core/error.h"
 #include "toolframe/render/renderer.h"
+#include "toolframe/synth/demos.h"
 
 namespace toolframe::cli {
 
@@ -56,6 +57,22 @@ int RunSynthFlapDepth(const SynthFlapDepthCommand& command, std::ostream& out, s
       command.out_dir,
       [&] { return synth::WriteFlapDepthDataset(command.options, command.out_dir); },
       "the flap visible", out, err);
+}
+
+int RunSynthDemos(const SynthDemosCommand& command, std::ostream& out, std::ostream& err) {
+  if (command.out_dir.empty()) {
+    err << "error: --out DIR is required\n";
+    return kExitBadInput;
+  }
+  for (const synth::DemoDataset& demo : synth::DemoDatasets()) {
+    if (!command.only.empty() && command.only != demo.name) continue;
+    const std::string dir = (std::filesystem::path(command.out_dir) / demo.name).string();
+    const int code = RunSynth(
+        dir, [&] { return synth::WriteDemoDataset(demo.name, dir, command.assets_dir); },
+        "a visible tip or flap", out, err);
+    if (code != kExitOk) return code;
+  }
+  return kExitOk;
 }
 
 }  // namespace toolframe::cli

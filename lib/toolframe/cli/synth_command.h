@@ -31,4 +31,12 @@ struct SynthFlapDepthCommand {
 // Counts frames with the flap visible as "visible".
 int RunSynthFlapDepth(const SynthFlapDepthCommand& command, std::ostream& out, std::ostream& err);
 
+struct SynthDemosCommand {
+  std::string out_dir;  // ROOT: each demo goes to ROOT/<name>
+  std::string only;     // one demo's name, or "" for all
+  std::string assets_dir;
+};
+// The embedded demo datasets (synth/demos.h), one line per dataset as for the scenes.
+int RunSynthDemos(const SynthDemosCommand& command, std::ostream& out, std::ostream& err);
+
 }  // namespace toolframe::cli
