@@ -5,7 +5,9 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #include "toolframe/cli/commands.h"
+#include "toolframe/cli/eval_command.h"
 #include "toolframe/cli/pivot_command.h"
+#include "toolframe/cli/stereo_tip_command.h"
 #include "toolframe/cli/synth_command.h"
 #include "toolframe/core/version.h"
 #include "toolframe/formats/formats.h"
@@ -180,6 +182,72 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   pivot_cmd->add_option("--child-frame", pivot_options.child_frame, "The tool tip frame");
   pivot_cmd->add_flag("--json", pivot_options.json, "Print the result as JSON");
 
+  // stereo-tip
+  StereoTipCommandOptions stereo_tip_options;
+  stereo_tip::DetectorOptions& so = stereo_tip_options.detector;
+  CLI::App* stereo_tip_detect_cmd = app.add_subcommand(
+      "stereo-tip", "Paper 1's drill-bit detector: tip, axis and hand_from_tip per grasp");
+  stereo_tip_detect_cmd->add_option("--dataset", stereo_tip_options.dataset_dir, "Dataset folder")
+      ->required();
+  stereo_tip_detect_cmd->add_option("--out", stereo_tip_options.out_dir,
+                                    "Output folder (detections.jsonl, tool.json)")
+      ->required();
+  stereo_tip_detect_cmd->add_flag("--overlays", stereo_tip_options.overlays,
+                                  "Write overlays/<frame>.png (contour, tip, axis)");
+  stereo_tip_detect_cmd->add_flag("--json", stereo_tip_options.json, "Print the summary as JSON");
+  stereo_tip_detect_cmd->add_option("--name", stereo_tip_options.name, "The tool's name");
+  stereo_tip_detect_cmd->add_option("--threads", so.threads, "Worker threads over frames");
+  stereo_tip_detect_cmd->add_option("--aspect-threshold", so.aspect_threshold,
+                                    "Below this aspect ratio a frame is \"not found\"");
+  stereo_tip_detect_cmd->add_option("--depth-from", so.depth_from, "disparity or both-images")
+      ->check(CLI::IsMember({"disparity", "both-images"}));
+  stereo_tip_detect_cmd->add_option("--debug-dir", so.debug_dir,
+                                    "Write each frame's stage images (PNG) there");
+  stereo_tip_detect_cmd->add_option("--bit-length-m", so.bit_length_m,
+                                    "Bit length when the dataset gives none (sanity check)");
+  stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.sgbm_block_size, "SGBM block size");
+  stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.sgbm_uniqueness_ratio,
+                                    "SGBM uniqueness ratio, percent");
+  stereo_tip_detect_cmd->add_option("--sgbm-downsample", so.sgbm_downsample,
+                                    "Disparity at 1/N resolution (1 or 2)");
+  stereo_tip_detect_cmd->add_option("--depth-jump-px", so.depth_jump_px,
+                                    "Disparity step that separates regions, px");
+  stereo_tip_detect_cmd->add_option("--expand-px", so.expand_px,
+                                    "Dilation of the region before the level set, px");
+  stereo_tip_detect_cmd->add_option("--mu", so.mu, "Level set: length weight");
+  stereo_tip_detect_cmd->add_option("--window-bit-lengths", so.window_bit_lengths,
+                                    "Working window: this many bit lengths around the target");
+  stereo_tip_detect_cmd->add_option("--hand-reach-m", so.hand_reach_m,
+                                    "The tool's region comes within this of the hand, m");
+  stereo_tip_detect_cmd->add_option("--depth-margin-m", so.depth_margin_m,
+                                    "Disparity search: depths within this of hand and target, m");
+  stereo_tip_detect_cmd->add_option("--reprojection-tolerance-px", so.reprojection_tolerance_px,
+                                    "Sanity check: tip reprojection in the right image, px");
+  stereo_tip_detect_cmd->add_option("--axis-tolerance-deg", so.axis_tolerance_deg,
+                                    "Sanity check: axis reprojection in the right image, deg");
+
+  // eval
+  CLI::App* eval_cmd = app.add_subcommand("eval", "Evaluate detections against truth.json");
+  eval_cmd->require_subcommand(1);
+  EvalCommandOptions eval_options;
+  CLI::App* eval_st_cmd = eval_cmd->add_subcommand("stereo-tip", "Outcome classes and error statistics");
+  CLI::App* eval_roc_cmd = eval_cmd->add_subcommand("roc", "Sweep the aspect-ratio threshold");
+  for (CLI::App* c : {eval_st_cmd, eval_roc_cmd}) {
+    c->add_option("--dataset", eval_options.dataset_dir, "Dataset folder (with truth.json)")->required();
+    c->add_option("--detections", eval_options.detections_file, "detections.jsonl")->required();
+    c->add_option("--position-tolerance-mm", eval_options.position_tolerance_mm,
+                  "A tip farther from the truth is a wrong position");
+    c->add_option("--axis-tolerance-deg", eval_options.axis_tolerance_deg,
+                  "An axis farther from the truth is a wrong orientation");
+  }
+  eval_st_cmd->add_option("--tool", eval_options.tool_file, "The fused tool.json, per grasp");
+  eval_st_cmd->add_option("--out", eval_options.out_dir, "Folder for eval.json");
+  eval_st_cmd->add_flag("--json", eval_options.json, "Print the report as JSON");
+  eval_roc_cmd->add_option("--out", eval_options.out_dir, "Folder for roc.csv and roc.json")->required();
+  eval_roc_cmd->add_option("--from", eval_options.roc_from, "First threshold");
+  eval_roc_cmd->add_option("--to", eval_options.roc_to, "Last threshold");
+  eval_roc_cmd->add_option("--step", eval_options.roc_step, "Threshold step");
+
   // synth
   CLI::App* synth_cmd = app.add_subcommand(
       "synth", "Render synthetic recorded datasets with exact ground truth (truth.json)");
@@ -343,6 +411,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       if (import_index_option->count() > 0) import_options.index = import_index;
       return RunImport(import_options, out, err);
     }
+    if (stereo_tip_detect_cmd->parsed()) return RunStereoTip(stereo_tip_options, out, err);
+    if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);
+    if (eval_roc_cmd->parsed()) return RunEvalRoc(eval_options, out, err);
     if (pivot_cmd->parsed()) {
       if (pivot_options.poses_file.empty() == pivot_options.dataset_dir.empty()) {
         err << "error: pivot needs --poses FILE or --dataset DIR\n";

@@ -102,13 +102,20 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
   const cv::Mat1f image = ToFloat(grey);
   ChanVeseResult result;
   cv::Mat1f phi = SignedDistance(cv::Mat1b(initial_inside));
+  const cv::Mat1b may_be_inside = initial_inside != 0;
+  if (!options.domain.empty() &&
+      (options.domain.type() != CV_8UC1 || options.domain.size() != grey.size())) {
+    throw std::invalid_argument("ChanVese: the domain must be CV_8UC1 of the image's size");
+  }
+  const cv::Mat1b domain =
+      options.domain.empty() ? cv::Mat1b(grey.size(), uchar(255)) : cv::Mat1b(options.domain != 0);
   cv::Mat1b inside = phi < 0;
   cv::Mat1f speed(phi.size(), 0.0f);
   const float band = static_cast<float>(options.narrow_band_px);
   cv::Mat1b snapshot = inside.clone();
   for (int it = 1; it <= options.max_iterations; ++it) {
-    const double c_in = MaskedMean(image, inside);
-    const double c_out = MaskedMean(image, ~inside);
+    const double c_in = MaskedMean(image, inside & domain);
+    const double c_out = MaskedMean(image, ~inside & domain);
     // Eq. A.5 with phi < 0 inside: d(phi)/dt = |grad phi| [l_i (I - c_i)^2 - l_o (I - c_o)^2
     // + mu * kappa], kappa = div(grad phi / |grad phi|) (central differences).
     float largest = 0.0f;
@@ -116,7 +123,7 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
       for (int x = 0; x < phi.cols; ++x) {
         float& s = speed(y, x);
         s = 0.0f;
-        if (std::abs(phi(y, x)) >= band) continue;
+        if (std::abs(phi(y, x)) >= band || !domain(y, x)) continue;
         const float c = phi(y, x);
         const float l = At(phi, y, x - 1), r = At(phi, y, x + 1);
         const float u = At(phi, y - 1, x), d = At(phi, y + 1, x);
@@ -150,9 +157,13 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
     std::nth_element(magnitudes.begin(), p90, magnitudes.end());
     const float step = static_cast<float>(options.step_px);
     const float dt = step / std::max(*p90, 1e-12f);
-    for (int y = 0; y < phi.rows; ++y)
-      for (int x = 0; x < phi.cols; ++x)
-        phi(y, x) += std::clamp(dt * speed(y, x), -step, step);
+    for (int y = 0; y < phi.rows; ++y) {
+      for (int x = 0; x < phi.cols; ++x) {
+        float& v = phi(y, x);
+        v += std::clamp(dt * speed(y, x), -step, step);
+        if ((options.shrink_only && !may_be_inside(y, x)) || !domain(y, x)) v = std::max(v, 0.5f);
+      }
+    }
     if (it % options.reinitialise_every == 0) {
       // Back to a signed distance away from the contour; the pixels next to it (|phi| < 1) keep
       // their values, which hold the contour's sub-pixel position (a distance transform of the
@@ -179,8 +190,8 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
   }
   result.inside = inside;
   result.phi = phi;
-  result.c_inside = MaskedMean(image, inside);
-  result.c_outside = MaskedMean(image, ~inside);
+  result.c_inside = MaskedMean(image, inside & domain);
+  result.c_outside = MaskedMean(image, ~inside & domain);
   result.energy = ChanVeseEnergy(image, phi, options);
   return result;
 }

@@ -23,6 +23,12 @@ struct ChanVeseOptions {
   // Converged when the inside masks `stable_iterations` iterations apart differ in at most 2 % of
   // the contour's length (at least 1 px): at the optimum the descent makes boundary pixels flicker.
   int stable_iterations = 6;
+  // true: the contour may only shrink (pixels outside the initial contour stay outside), as when
+  // the initial contour is a boundary "expanded to ensure the object is inside" (paper 1, sec. 3).
+  bool shrink_only = false;
+  // Non-empty (CV_8UC1, the image's size): the image domain Omega of eqs. A.2-A.4 is restricted to
+  // its non-zero pixels; the means and the energy ignore the rest and the contour never leaves it.
+  cv::Mat domain;
 };
 
 struct ChanVeseResult {

@@ -1,0 +1,443 @@
+#include "toolframe/stereo_tip/detector.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <thread>
+
+#include "toolframe/camera/stereo.h"
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+#include "toolframe/dataset/images.h"
+#include "toolframe/levelset/chan_vese.h"
+#include "toolframe/stereo_tip/stages.h"
+
+namespace toolframe::stereo_tip {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+std::string Fixed(double v, int decimals) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(decimals);
+  s << v;
+  return s.str();
+}
+
+cv::Mat1b Grey(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat1b grey;
+  cv::cvtColor(image, grey, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+cv::Mat1b Dilate(const cv::Mat1b& mask, int px) {
+  if (px <= 0) return mask.clone();
+  cv::Mat1b out;
+  cv::dilate(mask, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * px + 1, 2 * px + 1}));
+  return out;
+}
+
+// The connected component of `mask` overlapping `reference` most.
+cv::Mat1b BestOverlap(const cv::Mat1b& mask, const cv::Mat1b& reference) {
+  cv::Mat1i labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  std::vector<int> overlap(static_cast<std::size_t>(n), 0);
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x)
+      if (labels(y, x) > 0 && reference(y, x)) ++overlap[static_cast<std::size_t>(labels(y, x))];
+  cv::Mat1b out(mask.size(), uchar(0));
+  if (n <= 1) return out;
+  const int best = static_cast<int>(std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin());
+  if (overlap[static_cast<std::size_t>(best)] == 0) return out;
+  out.setTo(255, labels == best);
+  return out;
+}
+
+cv::Rect Clamp(const cv::Rect& r, const cv::Size& size) { return r & cv::Rect({0, 0}, size); }
+
+void Debug(const DetectorOptions& o, const std::string& id, const char* what, const cv::Mat& image) {
+  if (o.debug_dir.empty()) return;
+  cv::Mat out = image;
+  if (image.type() == CV_32F) {
+    cv::Mat finite = image.clone();
+    cv::patchNaNs(finite, 0.0);
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(finite, &lo, &hi);
+    finite.convertTo(out, CV_8U, hi > 0 ? 255.0 / hi : 1.0);
+  }
+  std::filesystem::create_directories(o.debug_dir);
+  cv::imwrite((std::filesystem::path(o.debug_dir) / (id + "_" + what + ".png")).string(), out);
+}
+
+struct Failure {
+  Status status;
+  std::string reason;
+};
+
+// One level set run in one image: the contour, shrunk from the dilated initial region.
+cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorOptions& o) {
+  const cv::Mat1b initial = Dilate(region, o.expand_px);
+  if (cv::countNonZero(initial) == static_cast<int>(initial.total())) return region.clone();
+  levelset::ChanVeseOptions lo;
+  lo.mu = o.mu;
+  lo.lambda_inside = o.lambda_inside;
+  lo.lambda_outside = o.lambda_outside;
+  lo.max_iterations = o.levelset_max_iterations;
+  lo.shrink_only = true;
+  if (o.levelset_ring_px > 0) lo.domain = Dilate(initial, o.levelset_ring_px);
+  const levelset::ChanVeseResult r = levelset::ChanVese(grey, initial, lo);
+  if (!o.debug_dir.empty()) {
+    std::fprintf(stderr, "levelset: %d iterations, converged %d, c_in %.1f c_out %.1f, %d -> %d px\n",
+                 r.iterations, r.converged ? 1 : 0, r.c_inside, r.c_outside,
+                 cv::countNonZero(initial), cv::countNonZero(r.inside));
+  }
+  return BestOverlap(r.inside, region);
+}
+
+void DrawOverlay(const cv::Mat& left, const cv::Rect& roi, const cv::Mat1b& contour_mask,
+                 const Detection& d, const Eigen::Vector2d& tip, const Eigen::Vector2d& second,
+                 const fs::path& path) {
+  cv::Mat canvas = left.channels() == 1 ? cv::Mat() : left.clone();
+  if (left.channels() == 1) cv::cvtColor(left, canvas, cv::COLOR_GRAY2BGR);
+  if (!contour_mask.empty()) {
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(contour_mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE,
+                     roi.tl());
+    cv::drawContours(canvas, contours, -1, cv::Scalar(0, 220, 0), 1, cv::LINE_AA);
+  }
+  cv::rectangle(canvas, roi, cv::Scalar(160, 160, 160), 1);
+  if (d.has_geometry) {
+    const Eigen::Vector2d far = tip + (second - tip) * 1.6;
+    cv::line(canvas, cv::Point2d(tip.x(), tip.y()), cv::Point2d(far.x(), far.y()),
+             cv::Scalar(255, 60, 0), 2, cv::LINE_AA);
+    cv::circle(canvas, cv::Point2d(second.x(), second.y()), 3, cv::Scalar(255, 200, 0), 1, cv::LINE_AA);
+    cv::circle(canvas, cv::Point2d(tip.x(), tip.y()), 4, cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA);
+  }
+  std::string text = d.frame_id + " " + StatusName(d.status);
+  if (d.has_geometry) text += "  aspect " + Fixed(d.aspect_ratio, 1);
+  if (!d.reason.empty()) text += "  " + d.reason;
+  cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+  cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  std::vector<std::uint8_t> bytes;
+  cv::imencode(".png", canvas, bytes);
+  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+Detection DetectFrame(const dataset::StereoSource& source,
+                      const dataset::Frame& frame, const DetectorOptions& o,
+                      const std::string& overlays_dir) {
+  Detection d;
+  d.frame_id = frame.id;
+  d.grasp = frame.grasp;
+  const Clock::time_point start = Clock::now();
+  cv::Mat left_colour;
+  cv::Rect roi;
+  cv::Mat1b contour;
+  Eigen::Vector2d tip_rect = Eigen::Vector2d::Zero(), second_rect = Eigen::Vector2d::Zero();
+  try {
+    const camera::RectifiedStereo& rs = source.rectified();
+    const dataset::StereoSource::Pair pair = source.Load(frame);
+    const cv::Size size(rs.left.width_px, rs.left.height_px);
+    if (pair.left.size() != size || pair.right.size() != size) {
+      throw Failure{Status::kFailed, "the images are not the calibration's " +
+                                         std::to_string(size.width) + "x" +
+                                         std::to_string(size.height)};
+    }
+    left_colour = pair.left;
+    const cv::Mat1b left = Grey(pair.left), right = Grey(pair.right);
+    Clock::time_point t = Clock::now();
+    d.times.load = Ms(start, t);
+
+    const Eigen::Matrix3d r1 = rs.rectified_left_from_left;
+    const Eigen::Vector3d hand = r1 * frame.camera_from_hand.translation;
+    if (!(hand.z() > 0.05)) {
+      throw Failure{Status::kFailed, "the hand pose is behind the camera (z = " + Fixed(hand.z(), 3) + " m)"};
+    }
+    if (!frame.target_in_camera) {
+      throw Failure{Status::kFailed,
+                    "no target_in_camera: the tip is the boundary point closest to the target"};
+    }
+    const Eigen::Vector3d target = r1 * *frame.target_in_camera;
+    if (!(target.z() > 0.05)) throw Failure{Status::kFailed, "the target is behind the camera"};
+    const double f = rs.focal_px, fb = rs.focal_px * rs.baseline_m;
+    const Eigen::Vector2d target_px = rs.left.Project(target);
+    const double bit_prior = frame.tool.tip_length_m ? *frame.tool.tip_length_m
+                             : o.bit_length_m > 0   ? o.bit_length_m
+                                                    : 0.1;
+    const double half = std::max(40.0, o.window_bit_lengths * bit_prior * f / target.z());
+    roi = Clamp(cv::Rect(static_cast<int>(std::floor(target_px.x() - half)),
+                         static_cast<int>(std::floor(target_px.y() - half)),
+                         static_cast<int>(std::ceil(2 * half)), static_cast<int>(std::ceil(2 * half))),
+                size);
+    if (roi.width < 16 || roi.height < 16) {
+      throw Failure{Status::kNotFound, "the target projects outside the image"};
+    }
+    // The search: from the target's depth minus the margin out to infinity, so that the background
+    // gets its own (small) disparities and stands apart from the tool by a depth jump.
+    const double z_near = std::max(0.05, target.z() - o.depth_margin_m);
+    const double d_min = rs.disparity_offset_px;
+    const double d_max = fb / z_near + rs.disparity_offset_px;
+    DisparityOptions dopt;
+    dopt.block_size = o.sgbm_block_size;
+    dopt.uniqueness_ratio = o.sgbm_uniqueness_ratio;
+    dopt.downsample = o.sgbm_downsample;
+    dopt.three_way = o.sgbm_three_way;
+    const cv::Mat1f disparity = ComputeDisparity(left, right, roi, d_min, d_max, dopt);
+    Clock::time_point t2 = Clock::now();
+    d.times.disparity = Ms(t, t2);
+    t = t2;
+
+    Debug(o, frame.id, "disparity", disparity);
+    int count = 0;
+    const cv::Mat1i labels = SegmentByDepth(disparity, o.depth_jump_px, &count);
+    const cv::Mat1b region = PickToolRegion(labels, count, disparity, roi.tl(), rs.Q, hand,
+                                            o.hand_reach_m, o.min_region_px);
+    t2 = Clock::now();
+    d.times.segmentation = Ms(t, t2);
+    t = t2;
+    if (cv::countNonZero(region) == 0) {
+      throw Failure{Status::kNotFound, "no region of continuous depth reaching the hand"};
+    }
+
+    const cv::Mat1b grey_roi = left(roi);
+    Debug(o, frame.id, "region", region);
+    Debug(o, frame.id, "grey", grey_roi);
+    contour = Refine(grey_roi, region, o);
+    Debug(o, frame.id, "contour", contour);
+    t2 = Clock::now();
+    d.times.levelset = Ms(t, t2);
+    t = t2;
+
+    const Eigen::Vector2d roi_origin(roi.x, roi.y);
+    const std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
+    if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
+    const SecondPoint second = FindSecondPoint(contour, *axis);
+    d.has_geometry = true;
+    d.aspect_ratio = second.aspect_ratio;
+    tip_rect = axis->tip_px + roi_origin;
+    second_rect = second.px + roi_origin;
+
+    // The right image: the region carried over by its disparities, dilated, shrunk again.
+    const int shift_lo = static_cast<int>(std::floor(d_min)), shift_hi = static_cast<int>(std::ceil(d_max));
+    const cv::Rect right_roi = Clamp(
+        cv::Rect(roi.x - shift_hi, roi.y, roi.width + shift_hi - shift_lo, roi.height), size);
+    std::optional<TipAndAxis> right_axis;
+    if (right_roi.width >= 16) {
+      cv::Mat1b carried(right_roi.size(), uchar(0));
+      std::vector<float> values;
+      for (int y = 0; y < contour.rows; ++y)
+        for (int x = 0; x < contour.cols; ++x)
+          if (contour(y, x) && !std::isnan(disparity(y, x))) values.push_back(disparity(y, x));
+      if (!values.empty()) {
+        std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
+        const float median = values[values.size() / 2];
+        for (int y = 0; y < contour.rows; ++y) {
+          for (int x = 0; x < contour.cols; ++x) {
+            if (!contour(y, x)) continue;
+            const float dd = std::isnan(disparity(y, x)) ? median : disparity(y, x);
+            const int xr = static_cast<int>(std::lround(roi.x + x - dd + rs.disparity_offset_px)) - right_roi.x;
+            if (xr >= 0 && xr < carried.cols) carried(y, xr) = 255;
+          }
+        }
+        cv::morphologyEx(carried, carried, cv::MORPH_CLOSE,
+                         cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+        if (cv::countNonZero(carried) > 0) {
+          const cv::Mat1b right_contour = Refine(right(right_roi), carried, o);
+          const Eigen::Vector3d target_right = target - Eigen::Vector3d(rs.baseline_m, 0, 0);
+          const Eigen::Vector2d target_right_px = rs.right.Project(target_right);
+          right_axis = FindTipAndAxis(right_contour, target_right_px - Eigen::Vector2d(right_roi.x, right_roi.y));
+          if (right_axis) right_axis->tip_px += Eigen::Vector2d(right_roi.x, right_roi.y);
+        }
+      }
+    }
+    t2 = Clock::now();
+    d.times.levelset += Ms(t, t2);
+    t = t2;
+
+    // 3D in the rectified left frame.
+    Eigen::Vector3d p_tip, p_second;
+    bool have = false;
+    const std::optional<Eigen::Vector2d> line =
+        DisparityAlongAxis(disparity, contour, *axis, second.distance_px);
+    if (o.depth_from == "both-images" && right_axis) {
+      const double d_tip = tip_rect.x() - right_axis->tip_px.x();
+      p_tip = rs.PointFromDisparity(tip_rect.x(), tip_rect.y(), d_tip);
+      // The second point: the right axis line at the second point's row, unless the axis is
+      // nearly along the rows (then the disparity along the bit).
+      if (std::abs(right_axis->direction.y()) > 0.25) {
+        const double s = (second_rect.y() - right_axis->tip_px.y()) / right_axis->direction.y();
+        const double u_right = right_axis->tip_px.x() + s * right_axis->direction.x();
+        p_second = rs.PointFromDisparity(second_rect.x(), second_rect.y(), second_rect.x() - u_right);
+        have = p_tip.allFinite() && p_second.allFinite();
+      } else if (line) {
+        p_second = rs.PointFromDisparity(second_rect.x(), second_rect.y(),
+                                         (*line)(0) + (*line)(1) * second.distance_px);
+        have = p_tip.allFinite() && p_second.allFinite();
+      }
+    }
+    if (!have && line) {
+      p_tip = rs.PointFromDisparity(tip_rect.x(), tip_rect.y(), (*line)(0));
+      p_second = rs.PointFromDisparity(second_rect.x(), second_rect.y(),
+                                       (*line)(0) + (*line)(1) * second.distance_px);
+      have = p_tip.allFinite() && p_second.allFinite();
+    }
+    if (!have) throw Failure{Status::kRejected, "no depth along the bit"};
+    d.has_3d = true;
+    d.measured_length_m = (p_tip - p_second).norm();
+    const Eigen::Vector3d axis_rect = (p_tip - p_second).normalized();
+    d.tip_in_camera = r1.transpose() * p_tip;
+    d.axis_in_camera = r1.transpose() * axis_rect;
+
+    // Sanity checks (sec. 4.1).
+    const double bit = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
+    d.checks_passed = true;
+    if (bit > 0 && (d.measured_length_m < 2.0 / 3.0 * bit || d.measured_length_m > 4.0 / 3.0 * bit)) {
+      d.checks_passed = false;
+      d.check_reason = "the two points are " + Fixed(d.measured_length_m * 1000, 1) +
+                       " mm apart, not within 2/3..4/3 of the " + Fixed(bit * 1000, 1) + " mm bit";
+    }
+    if (d.checks_passed && !right_axis) {
+      d.checks_passed = false;
+      d.check_reason = "the bit was not found in the right image";
+    }
+    if (right_axis) {
+      d.has_right = true;
+      const Eigen::Vector2d tip_r = rs.right.Project(p_tip - Eigen::Vector3d(rs.baseline_m, 0, 0));
+      const Eigen::Vector2d second_r = rs.right.Project(p_second - Eigen::Vector3d(rs.baseline_m, 0, 0));
+      d.tip_px_right = rs.RawRightPoint(right_axis->tip_px).value_or(right_axis->tip_px);
+      d.second_px_right = rs.RawRightPoint(second_r).value_or(second_r);
+      if (d.checks_passed) {
+        const double off = (tip_r - right_axis->tip_px).norm();
+        const Eigen::Vector2d dir = (second_r - tip_r).normalized();
+        const double angle = std::acos(std::clamp(dir.dot(right_axis->direction), -1.0, 1.0)) * 180.0 / M_PI;
+        if (off > o.reprojection_tolerance_px) {
+          d.checks_passed = false;
+          d.check_reason = "the tip reprojects " + Fixed(off, 1) + " px from the tip found in the right image";
+        } else if (angle > o.axis_tolerance_deg) {
+          d.checks_passed = false;
+          d.check_reason = "the axis reprojects " + Fixed(angle, 1) +
+                           " deg off the axis found in the right image";
+        }
+      }
+    }
+    // hand_from_tip: z out of the tip; x the hand's x made orthogonal to it (the roll about a
+    // bit is not observable; docs/stereo-tip.md).
+    const Eigen::Matrix3d hand_r = frame.camera_from_hand.RotationMatrix();
+    const Eigen::Vector3d z = d.axis_in_camera;
+    Eigen::Vector3d x = hand_r.col(0) - hand_r.col(0).dot(z) * z;
+    if (x.norm() < 0.2) x = hand_r.col(1) - hand_r.col(1).dot(z) * z;
+    x.normalize();
+    Eigen::Matrix3d r;
+    r.col(0) = x;
+    r.col(1) = z.cross(x);
+    r.col(2) = z;
+    d.hand_from_tip = frame.camera_from_hand.Inverse() * Rigid3(r, d.tip_in_camera);
+    d.times.geometry = Ms(t, Clock::now());
+
+    if (d.aspect_ratio < o.aspect_threshold) {
+      d.status = Status::kNotFound;
+      d.reason = "aspect ratio " + Fixed(d.aspect_ratio, 2) + " below the threshold " +
+                 Fixed(o.aspect_threshold, 2);
+    } else if (!d.checks_passed) {
+      d.status = Status::kRejected;
+      d.reason = d.check_reason;
+    } else {
+      d.status = Status::kFound;
+    }
+  } catch (const Failure& failure) {
+    d.status = failure.status;
+    d.reason = failure.reason;
+  } catch (const InputError& e) {
+    d.status = Status::kFailed;
+    d.reason = e.what();
+  } catch (const cv::Exception& e) {
+    d.status = Status::kFailed;
+    d.reason = std::string("OpenCV: ") + e.what();
+  } catch (const std::exception& e) {
+    d.status = Status::kFailed;
+    d.reason = e.what();
+  }
+  const camera::RectifiedStereo& rs = source.rectified();
+  if (d.has_geometry) {
+    d.tip_px_left = rs.RawLeftPoint(tip_rect).value_or(tip_rect);
+    d.second_px_left = rs.RawLeftPoint(second_rect).value_or(second_rect);
+  }
+  d.times.total = Ms(start, Clock::now());
+  if (!overlays_dir.empty() && !left_colour.empty()) {
+    DrawOverlay(left_colour, roi, contour, d, tip_rect, second_rect,
+                fs::path(overlays_dir) / (frame.id + ".png"));
+  }
+  return d;
+}
+
+}  // namespace
+
+const char* StatusName(Status status) {
+  switch (status) {
+    case Status::kFound: return "found";
+    case Status::kNotFound: return "not found";
+    case Status::kRejected: return "rejected";
+    case Status::kFailed: return "failed";
+  }
+  return "failed";
+}
+
+std::string DetectorOptions::Problem() const {
+  if (sgbm_block_size < 3 || sgbm_block_size > 11 || sgbm_block_size % 2 == 0)
+    return "--sgbm-block-size: an odd number in 3..11";
+  if (sgbm_downsample != 1 && sgbm_downsample != 2) return "--sgbm-downsample: 1 or 2";
+  if (!(window_bit_lengths > 0.5 && window_bit_lengths < 20)) return "--window-bit-lengths: in (0.5, 20)";
+  if (!(hand_reach_m > 0)) return "--hand-reach-m: must be > 0";
+  if (!(depth_margin_m > 0 && depth_margin_m < 2)) return "--depth-margin-m: in (0, 2)";
+  if (!(depth_jump_px > 0)) return "--depth-jump-px: must be > 0";
+  if (expand_px < 0 || expand_px > 50) return "--expand-px: in 0..50";
+  if (!(aspect_threshold > 0)) return "--aspect-threshold: must be > 0";
+  if (depth_from != "disparity" && depth_from != "both-images")
+    return "--depth-from: disparity or both-images";
+  if (threads < 1 || threads > 256) return "--threads: in 1..256";
+  if (levelset_max_iterations < 1) return "--levelset-max-iterations: must be >= 1";
+  return "";
+}
+
+std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const DetectorOptions& options,
+                                 const std::string& overlays_dir) {
+  std::map<std::string, dataset::StereoSource> sources;
+  std::vector<const dataset::Frame*> frames;
+  for (const dataset::Frame& frame : dataset.frames()) {
+    if (dataset.manifest().SensorOf(frame).type != dataset::SensorType::kStereo) continue;
+    if (!sources.count(frame.sensor)) sources.emplace(frame.sensor, dataset::StereoSource(dataset, frame.sensor));
+    frames.push_back(&frame);
+  }
+  if (!overlays_dir.empty()) fs::create_directories(overlays_dir);
+  std::vector<Detection> out(frames.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i = next++; i < frames.size(); i = next++) {
+      out[i] = DetectFrame(sources.at(frames[i]->sensor), *frames[i], options, overlays_dir);
+    }
+  };
+  const int n = std::min<int>(options.threads, static_cast<int>(std::max<std::size_t>(1, frames.size())));
+  if (n <= 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    for (int i = 0; i < n; ++i) pool.emplace_back(work);
+    for (std::thread& t : pool) t.join();
+  }
+  return out;
+}
+
+}  // namespace toolframe::stereo_tip

@@ -1,0 +1,95 @@
+// Paper 1's stereo drill-bit detector (sec. 3, 4.1; docs/stereo-tip.md): per frame, disparity,
+// segmentation by depth discontinuity, the tool's region picked at the hand, a Chan-Vese level set,
+// tip and axis, the second point on the bit by the rectangle aspect ratio, 3D, sanity checks and
+// hand_from_tip. OpenCV-free interface.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "toolframe/core/rigid3.h"
+#include "toolframe/dataset/dataset.h"
+
+namespace toolframe::stereo_tip {
+
+struct DetectorOptions {
+  // Disparity (cv::StereoSGBM; docs/stereo-tip.md for how the defaults were chosen).
+  int sgbm_block_size = 5;
+  int sgbm_uniqueness_ratio = 10;
+  int sgbm_downsample = 1;     // 2: half resolution (faster, loses thin bits)
+  bool sgbm_three_way = true;  // MODE_SGBM_3WAY; false: MODE_SGBM (5 directions)
+  // The working window: a square around the target's pixel, this many bit lengths (the dataset's
+  // tool prior, else bit_length_m, else 0.1 m) either side, and depths within depth_margin_m of
+  // the target's. The tip is the contour point closest to the target (sec. 3), so it lies in it.
+  double window_bit_lengths = 2.2;
+  double depth_margin_m = 0.15;
+  // Segmentation: a disparity step above this (px, full resolution) between neighbours is a
+  // depth discontinuity.
+  double depth_jump_px = 1.5;
+  // The tool's region is the one coming closest to the hand in 3D, within this (m), of at least
+  // min_region_px pixels.
+  double hand_reach_m = 0.45;
+  int min_region_px = 30;
+  // Level set (Appendix A): the region dilated by expand_px, then shrunk.
+  int expand_px = 8;
+  // The level set's image domain: the expanded region and a ring this wide around it (0: the
+  // whole working window, as in the paper; docs/stereo-tip.md says why the ring is the default).
+  int levelset_ring_px = 12;
+  double mu = 10.0, lambda_inside = 1.0, lambda_outside = 1.0;
+  int levelset_max_iterations = 300;
+  // Second point and the decision (sec. 4.1).
+  double aspect_threshold = 2.0;
+  // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's
+  // choice) or "both-images" (the tip and axis found in the right image too, triangulated).
+  std::string depth_from = "both-images";
+  // Sanity checks (sec. 4.1): the two points' distance within [2/3, 4/3] of the bit length
+  // (from the dataset's tool prior, else this; <= 0: unknown, check skipped); their reprojection
+  // onto the right image within these of the tip and axis found there.
+  double bit_length_m = 0.0;
+  double reprojection_tolerance_px = 4.0;
+  double axis_tolerance_deg = 10.0;
+  int threads = 1;
+  // Non-empty: writes each frame's stages there as PNGs (<id>_disparity, _region, _initial,
+  // _contour, _right_contour) for inspection.
+  std::string debug_dir;
+
+  std::string Problem() const;  // "--flag: reason", or ""
+};
+
+struct StageTimesMs {
+  double load = 0, disparity = 0, segmentation = 0, levelset = 0, geometry = 0, total = 0;
+};
+
+enum class Status { kFound, kNotFound, kRejected, kFailed };
+const char* StatusName(Status status);  // "found", "not found", "rejected", "failed"
+
+// One frame's result. Pixels are in the dataset's (raw) images; points in the left camera frame
+// (the frame camera_from_hand refers to) and in the hand frame.
+struct Detection {
+  std::string frame_id, grasp;
+  Status status = Status::kFailed;
+  std::string reason;  // why not found / rejected / failed; empty when found
+  bool has_geometry = false;      // tip, axis and aspect ratio were computed
+  Eigen::Vector2d tip_px_left = Eigen::Vector2d::Zero(), second_px_left = Eigen::Vector2d::Zero();
+  bool has_right = false;         // tip and axis found in the right image
+  Eigen::Vector2d tip_px_right = Eigen::Vector2d::Zero(), second_px_right = Eigen::Vector2d::Zero();
+  double aspect_ratio = 0.0;
+  bool has_3d = false;
+  bool checks_passed = false;     // the sanity checks (independent of the aspect threshold)
+  std::string check_reason;       // the first failed check
+  Eigen::Vector3d tip_in_camera = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis_in_camera = Eigen::Vector3d::UnitZ();  // unit, out of the tip
+  double measured_length_m = 0.0;  // between the tip and the second point
+  std::optional<Rigid3> hand_from_tip;
+  StageTimesMs times;
+};
+
+// Runs the detector on every stereo frame of the dataset (frames of other sensors are skipped),
+// in frame order, with options.threads workers. Never throws for a frame's problem: it becomes a
+// kFailed record with the reason. `overlays_dir` non-empty: writes <id>.png overlays there.
+std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const DetectorOptions& options,
+                                 const std::string& overlays_dir = "");
+
+}  // namespace toolframe::stereo_tip

@@ -1,0 +1,86 @@
+// The stages of paper 1's drill-bit detector (sec. 3 and 4.1), each a function of images and
+// geometry so that it can be tested alone. OpenCV types: include only in the detector and tests
+// (detector.h is the OpenCV-free interface). All pixels here are in the rectified images.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "toolframe/levelset/chan_vese.h"
+
+namespace toolframe::stereo_tip {
+
+// Semi-global matching (cv::StereoSGBM). Defaults chosen by measurement (docs/stereo-tip.md).
+struct DisparityOptions {
+  int block_size = 5;            // odd, 3..11
+  int p1_per_channel_px = 8;     // P1 = this * block_size^2 (OpenCV's recommendation)
+  int p2_per_channel_px = 32;    // P2 = this * block_size^2
+  int uniqueness_ratio = 10;     // percent
+  int speckle_window = 100;      // px; 0 disables speckle filtering
+  int speckle_range = 2;         // disparity levels (x16 internally)
+  int disp12_max_diff = 1;       // left-right consistency, px; < 0 disables
+  bool three_way = true;         // MODE_SGBM_3WAY (faster) instead of MODE_SGBM
+  int downsample = 2;            // compute at 1/downsample resolution (1 or 2), disparities rescaled
+};
+
+// Disparity (px, full resolution) over `roi` of the rectified left image, NaN where SGBM gives
+// none; the search spans [min_disparity_px, max_disparity_px]. The right image is read from
+// roi.x - max_disparity_px on, so pixels at the ROI's left edge still have their match.
+cv::Mat1f ComputeDisparity(const cv::Mat1b& left, const cv::Mat1b& right, const cv::Rect& roi,
+                           double min_disparity_px, double max_disparity_px,
+                           const DisparityOptions& options);
+
+// Segmentation by depth discontinuity: 4-connected regions of valid disparity whose neighbours
+// differ by at most `jump_px`; pixels at a larger jump or without disparity are boundaries (label
+// 0). Returns CV_32S labels 1..n.
+cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int* count);
+
+// The tool's region: the label (of at least `min_pixels`) whose 3D points come closest to the hand
+// (points from the disparity through `q`, the disparity-to-depth matrix, at pixel + roi_origin;
+// the hand in the same rectified frame). The gripper holds the tool, so the tool's region reaches
+// the hand even when the hand itself is outside the image. Empty mask when no label comes within
+// `max_distance_m`; `distance_m` (optional) receives the chosen label's distance.
+cv::Mat1b PickToolRegion(const cv::Mat1i& labels, int count, const cv::Mat1f& disparity,
+                         const cv::Point& roi_origin, const Eigen::Matrix4d& q,
+                         const Eigen::Vector3d& hand, double max_distance_m, int min_pixels,
+                         double* distance_m = nullptr);
+
+// The boundary pixels of a mask (mask pixels with a 4-neighbour outside it or on the image edge).
+std::vector<cv::Point> BoundaryPixels(const cv::Mat1b& mask);
+
+// True when the segment a->b lies inside the mask (sampled every half pixel).
+bool SegmentInside(const cv::Mat1b& mask, const Eigen::Vector2d& a, const Eigen::Vector2d& b);
+
+struct TipAndAxis {
+  Eigen::Vector2d tip_px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d direction = Eigen::Vector2d::UnitX();  // unit, from the tip into the tool
+  double length_px = 0.0;                                // the longest inside line
+};
+// Tip = the boundary pixel closest to `target_px`; axis = the longest line from the tip to any
+// boundary pixel lying entirely inside the mask (paper 1, Fig. 8). nullopt for an empty mask or
+// when no line is longer than 2 px.
+std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vector2d& target_px);
+
+struct SecondPoint {
+  Eigen::Vector2d px = Eigen::Vector2d::Zero();
+  double distance_px = 0.0;  // from the tip along the axis
+  double width_px = 0.0;     // the tight rectangle's width up to there
+  double aspect_ratio = 0.0; // distance / width
+};
+// The tight rectangle between the tip and a candidate location along the axis encloses the
+// mask's cross-sections up to there; the location maximising length / width is where the bit
+// leaves the chuck (paper 1, sec. 4.1). Candidates from `min_distance_px` to the axis length.
+SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
+                            double min_distance_px = 6.0);
+
+// Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
+// the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
+// cross-section at each step, two rounds of rejection beyond 3 MAD). nullopt with fewer than 5
+// samples.
+std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,
+                                                  const TipAndAxis& axis, double length_px);
+
+}  // namespace toolframe::stereo_tip
