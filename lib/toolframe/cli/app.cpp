@@ -208,6 +208,15 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.sgbm_block_size, "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.sgbm_uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
+  bool no_levelset = false, sgbm_five_way = false;
+  stereo_tip_detect_cmd->add_flag("--no-levelset", no_levelset,
+                                  "Skip the level set: the depth region is the contour (ablation)");
+  stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,
+                                  "SGBM with 5 directions (MODE_SGBM) instead of 3 (3WAY)");
+  stereo_tip_detect_cmd->add_option("--sgbm-p1", so.sgbm_p1, "SGBM P1 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--sgbm-p2", so.sgbm_p2, "SGBM P2 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--depth-gap-px", so.depth_gap_px,
+                                    "Segmentation links pixels this far apart");
   stereo_tip_detect_cmd->add_option("--sgbm-downsample", so.sgbm_downsample,
                                     "Disparity at 1/N resolution (1 or 2)");
   stereo_tip_detect_cmd->add_option("--depth-jump-px", so.depth_jump_px,
@@ -215,6 +224,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option("--expand-px", so.expand_px,
                                     "Dilation of the region before the level set, px");
   stereo_tip_detect_cmd->add_option("--mu", so.mu, "Level set: length weight");
+  stereo_tip_detect_cmd->add_option("--levelset-ring-px", so.levelset_ring_px,
+                                    "Level set domain: the ring around the region (0: the window)");
+  stereo_tip_detect_cmd->add_option("--levelset-core-px", so.levelset_core_px,
+                                    "The region eroded by this stays inside (0: unconstrained)");
   stereo_tip_detect_cmd->add_option("--window-bit-lengths", so.window_bit_lengths,
                                     "Working window: this many bit lengths around the target");
   stereo_tip_detect_cmd->add_option("--hand-reach-m", so.hand_reach_m,
@@ -411,7 +424,11 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       if (import_index_option->count() > 0) import_options.index = import_index;
       return RunImport(import_options, out, err);
     }
-    if (stereo_tip_detect_cmd->parsed()) return RunStereoTip(stereo_tip_options, out, err);
+    if (stereo_tip_detect_cmd->parsed()) {
+      so.levelset = !no_levelset;
+      so.sgbm_three_way = !sgbm_five_way;
+      return RunStereoTip(stereo_tip_options, out, err);
+    }
     if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);
     if (eval_roc_cmd->parsed()) return RunEvalRoc(eval_options, out, err);
     if (pivot_cmd->parsed()) {

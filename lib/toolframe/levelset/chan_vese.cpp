@@ -107,6 +107,12 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
       (options.domain.type() != CV_8UC1 || options.domain.size() != grey.size())) {
     throw std::invalid_argument("ChanVese: the domain must be CV_8UC1 of the image's size");
   }
+  if (!options.keep_inside.empty() &&
+      (options.keep_inside.type() != CV_8UC1 || options.keep_inside.size() != grey.size())) {
+    throw std::invalid_argument("ChanVese: keep_inside must be CV_8UC1 of the image's size");
+  }
+  const cv::Mat1b core = options.keep_inside.empty() ? cv::Mat1b(grey.size(), uchar(0))
+                                                     : cv::Mat1b(options.keep_inside != 0);
   const cv::Mat1b domain =
       options.domain.empty() ? cv::Mat1b(grey.size(), uchar(255)) : cv::Mat1b(options.domain != 0);
   cv::Mat1b inside = phi < 0;
@@ -162,6 +168,7 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
         float& v = phi(y, x);
         v += std::clamp(dt * speed(y, x), -step, step);
         if ((options.shrink_only && !may_be_inside(y, x)) || !domain(y, x)) v = std::max(v, 0.5f);
+        if (core(y, x)) v = std::min(v, -0.5f);
       }
     }
     if (it % options.reinitialise_every == 0) {

@@ -29,6 +29,9 @@ struct ChanVeseOptions {
   // Non-empty (CV_8UC1, the image's size): the image domain Omega of eqs. A.2-A.4 is restricted to
   // its non-zero pixels; the means and the energy ignore the rest and the contour never leaves it.
   cv::Mat domain;
+  // Non-empty (CV_8UC1, the image's size): these pixels stay inside whatever the descent says
+  // (a core the contour may not cross, e.g. an eroded region known to be the object).
+  cv::Mat keep_inside;
 };
 
 struct ChanVeseResult {

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -89,6 +90,7 @@ struct Failure {
 
 // One level set run in one image: the contour, shrunk from the dilated initial region.
 cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorOptions& o) {
+  if (!o.levelset) return region.clone();
   const cv::Mat1b initial = Dilate(region, o.expand_px);
   if (cv::countNonZero(initial) == static_cast<int>(initial.total())) return region.clone();
   levelset::ChanVeseOptions lo;
@@ -98,6 +100,12 @@ cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorO
   lo.max_iterations = o.levelset_max_iterations;
   lo.shrink_only = true;
   if (o.levelset_ring_px > 0) lo.domain = Dilate(initial, o.levelset_ring_px);
+  if (o.levelset_core_px > 0) {
+    cv::Mat1b core;
+    cv::erode(region, core, cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                                      {2 * o.levelset_core_px + 1, 2 * o.levelset_core_px + 1}));
+    lo.keep_inside = core;
+  }
   const levelset::ChanVeseResult r = levelset::ChanVese(grey, initial, lo);
   if (!o.debug_dir.empty()) {
     std::fprintf(stderr, "levelset: %d iterations, converged %d, c_in %.1f c_out %.1f, %d -> %d px\n",
@@ -187,7 +195,7 @@ Detection DetectFrame(const dataset::StereoSource& source,
     }
     // The search: from the target's depth minus the margin out to infinity, so that the background
     // gets its own (small) disparities and stands apart from the tool by a depth jump.
-    const double z_near = std::max(0.05, target.z() - o.depth_margin_m);
+    const double z_near = std::max(0.05, target.z() - o.hand_reach_m);
     const double d_min = rs.disparity_offset_px;
     const double d_max = fb / z_near + rs.disparity_offset_px;
     DisparityOptions dopt;
@@ -195,16 +203,35 @@ Detection DetectFrame(const dataset::StereoSource& source,
     dopt.uniqueness_ratio = o.sgbm_uniqueness_ratio;
     dopt.downsample = o.sgbm_downsample;
     dopt.three_way = o.sgbm_three_way;
+    dopt.p1_per_channel_px = o.sgbm_p1;
+    dopt.p2_per_channel_px = o.sgbm_p2;
     const cv::Mat1f disparity = ComputeDisparity(left, right, roi, d_min, d_max, dopt);
     Clock::time_point t2 = Clock::now();
     d.times.disparity = Ms(t, t2);
     t = t2;
 
     Debug(o, frame.id, "disparity", disparity);
+    // Only depths the tool can have take part: from depth_margin_m behind the target to
+    // hand_reach_m in front of it. The background, far behind, falls out here; what remains is
+    // cut at depth jumps.
+    cv::Mat1f gated = disparity.clone();
+    {
+      const double d_far = fb / (target.z() + o.depth_margin_m) + rs.disparity_offset_px;
+      for (float& v : gated)
+        if (!(v >= d_far && v <= d_max)) v = std::numeric_limits<float>::quiet_NaN();
+    }
     int count = 0;
-    const cv::Mat1i labels = SegmentByDepth(disparity, o.depth_jump_px, &count);
-    const cv::Mat1b region = PickToolRegion(labels, count, disparity, roi.tl(), rs.Q, hand,
-                                            o.hand_reach_m, o.min_region_px);
+    const cv::Mat1i labels = SegmentByDepth(gated, o.depth_jump_px, o.depth_gap_px, &count);
+    if (!o.debug_dir.empty()) {
+      cv::Mat1b scaled;
+      labels.convertTo(scaled, CV_8U, 37.0);  // distinct grey levels (mod 256) per label
+      cv::Mat coloured;
+      cv::applyColorMap(scaled, coloured, cv::COLORMAP_HSV);
+      coloured.setTo(cv::Scalar::all(0), labels == 0);
+      Debug(o, frame.id, "labels", coloured);
+    }
+    const cv::Mat1b region = PickToolRegion(labels, count, gated, roi.tl(), rs.Q, hand, target,
+                                            o.hand_reach_m, o.target_radius_m, o.min_region_px);
     t2 = Clock::now();
     d.times.segmentation = Ms(t, t2);
     t = t2;

@@ -28,17 +28,26 @@ struct DetectorOptions {
   // Segmentation: a disparity step above this (px, full resolution) between neighbours is a
   // depth discontinuity.
   double depth_jump_px = 1.5;
-  // The tool's region is the one coming closest to the hand in 3D, within this (m), of at least
-  // min_region_px pixels.
+  int depth_gap_px = 3;  // neighbours this far apart are linked too (bridges holes in a thin bit)
+  // The tool's region (stages.h, PickToolRegion): of the regions of at least min_region_px
+  // pixels, leaving out the target's block (over 20 % of its points within target_radius_m of the
+  // target), of those within hand_reach_m of the hand the one with the least sum of distances to
+  // hand and target.
   double hand_reach_m = 0.45;
-  int min_region_px = 30;
+  double target_radius_m = 0.015;
+  int min_region_px = 100;
   // Level set (Appendix A): the region dilated by expand_px, then shrunk.
   int expand_px = 8;
   // The level set's image domain: the expanded region and a ring this wide around it (0: the
   // whole working window, as in the paper; docs/stereo-tip.md says why the ring is the default).
   int levelset_ring_px = 12;
+  // > 0: the region eroded by this many pixels stays inside (the level set trims the depth
+  // boundary's fattening but cannot remove a thin bit the depth found; 0: unconstrained).
+  int levelset_core_px = 2;
   double mu = 10.0, lambda_inside = 1.0, lambda_outside = 1.0;
   int levelset_max_iterations = 300;
+  bool levelset = true;  // false: the depth region itself is the contour (an ablation)
+  int sgbm_p1 = 8, sgbm_p2 = 32;  // per channel, times block_size^2
   // Second point and the decision (sec. 4.1).
   double aspect_threshold = 2.0;
   // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <Eigen/Cholesky>
 #include <opencv2/calib3d.hpp>
@@ -77,7 +79,7 @@ cv::Mat1f ComputeDisparity(const cv::Mat1b& left, const cv::Mat1b& right, const 
   return out;
 }
 
-cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int* count) {
+cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int gap_px, int* count) {
   // Union-find over 4-neighbours with a disparity step <= jump.
   const int w = disparity.cols, h = disparity.rows;
   std::vector<int> parent(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), -1);
@@ -101,14 +103,24 @@ cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int* count)
       parent[static_cast<std::size_t>(y * w + x)] = y * w + x;
     }
   }
+  // Neighbours up to `gap_px` away are linked too (the forward half of the disc), so that a thin
+  // structure whose disparity has holes (a drill bit) stays one region.
+  std::vector<cv::Point> offsets;
+  for (int dy = 0; dy <= gap_px; ++dy)
+    for (int dx = -gap_px; dx <= gap_px; ++dx)
+      if ((dy > 0 || dx > 0) && dx * dx + dy * dy <= gap_px * gap_px) offsets.emplace_back(dx, dy);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const float d = disparity(y, x);
       if (std::isnan(d)) continue;
-      if (x + 1 < w && !std::isnan(disparity(y, x + 1)) && std::abs(disparity(y, x + 1) - d) <= jump)
-        unite(y * w + x, y * w + x + 1);
-      if (y + 1 < h && !std::isnan(disparity(y + 1, x)) && std::abs(disparity(y + 1, x) - d) <= jump)
-        unite(y * w + x, (y + 1) * w + x);
+      for (const cv::Point& o : offsets) {
+        const int xx = x + o.x, yy = y + o.y;
+        if (xx < 0 || xx >= w || yy >= h) continue;
+        const float e = disparity(yy, xx);
+        // The allowed step grows with the distance: a sloped surface changes by more over more.
+        if (!std::isnan(e) && std::abs(e - d) <= jump * std::max(1.0f, std::hypot(float(o.x), float(o.y)) / 2.0f))
+          unite(y * w + x, yy * w + xx);
+      }
     }
   }
   cv::Mat1i labels(h, w, 0);
@@ -127,31 +139,63 @@ cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int* count)
 
 cv::Mat1b PickToolRegion(const cv::Mat1i& labels, int count, const cv::Mat1f& disparity,
                          const cv::Point& roi_origin, const Eigen::Matrix4d& q,
-                         const Eigen::Vector3d& hand, double max_distance_m, int min_pixels,
-                         double* distance_m) {
-  std::vector<int> size(static_cast<std::size_t>(count) + 1, 0);
-  std::vector<double> closest(static_cast<std::size_t>(count) + 1,
-                              std::numeric_limits<double>::infinity());
+                         const Eigen::Vector3d& hand, const Eigen::Vector3d& target,
+                         double hand_reach_m, double target_radius_m, int min_pixels,
+                         RegionChoice* choice) {
+  const std::size_t n = static_cast<std::size_t>(count) + 1;
+  std::vector<std::vector<float>> to_hand(n), to_target(n);
+  std::vector<int> near_target(n, 0);
   for (int y = 0; y < labels.rows; ++y) {
     for (int x = 0; x < labels.cols; ++x) {
       const int l = labels(y, x);
       if (l <= 0) continue;
-      ++size[static_cast<std::size_t>(l)];
-      const Eigen::Vector4d h = q * Eigen::Vector4d(x + roi_origin.x, y + roi_origin.y, disparity(y, x), 1.0);
+      const std::size_t k = static_cast<std::size_t>(l);
+      const Eigen::Vector4d h =
+          q * Eigen::Vector4d(x + roi_origin.x, y + roi_origin.y, disparity(y, x), 1.0);
       if (!(h(3) > 0)) continue;
-      const double dist = (h.head<3>() / h(3) - hand).norm();
-      double& c = closest[static_cast<std::size_t>(l)];
-      c = std::min(c, dist);
+      const Eigen::Vector3d p = h.head<3>() / h(3);
+      to_hand[k].push_back(static_cast<float>((p - hand).norm()));
+      const double t = (p - target).norm();
+      to_target[k].push_back(static_cast<float>(t));
+      near_target[k] += t < target_radius_m ? 1 : 0;
     }
   }
+  // Robust extremes: the 5th percentile of a region's distances (a few stray disparities do not
+  // count).
+  auto p05 = [](std::vector<float>& d) {
+    const auto it = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 20);
+    std::nth_element(d.begin(), it, d.end());
+    return static_cast<double>(*it);
+  };
   int chosen = 0;
+  double best = std::numeric_limits<double>::infinity(), best_hand = 0.0;
   for (int l = 1; l <= count; ++l) {
-    if (size[static_cast<std::size_t>(l)] < min_pixels) continue;
-    if (chosen == 0 || closest[static_cast<std::size_t>(l)] < closest[static_cast<std::size_t>(chosen)]) chosen = l;
+    const std::size_t k = static_cast<std::size_t>(l);
+    if (static_cast<int>(to_hand[k].size()) < min_pixels) continue;
+    // The target's own block, when its face near the target has disparities: a share of its
+    // points on the target.
+    if (near_target[k] > static_cast<int>(to_hand[k].size()) / 5) continue;
+    const double hand_distance = p05(to_hand[k]);
+    const double target_distance = p05(to_target[k]);
+    if (std::getenv("TOOLFRAME_DEBUG_REGIONS")) {
+      std::fprintf(stderr, "region %d: %zu px, %d near target, hand p05 %.3f m, target p05 %.3f m\n",
+                   l, to_hand[k].size(), near_target[k], hand_distance, target_distance);
+    }
+    // Of the regions reaching the hand, the one best bridging hand and target (the least sum of
+    // the two distances): the tool runs from the hand to its tip next to the target, while the
+    // target's block touches only the target and a piece of the hand or clutter only the hand.
+    if (hand_distance <= hand_reach_m && hand_distance + target_distance < best) {
+      best = hand_distance + target_distance;
+      best_hand = hand_distance;
+      chosen = l;
+    }
   }
   cv::Mat1b mask(labels.size(), uchar(0));
-  if (chosen == 0 || closest[static_cast<std::size_t>(chosen)] > max_distance_m) return mask;
-  if (distance_m) *distance_m = closest[static_cast<std::size_t>(chosen)];
+  if (chosen == 0) return mask;
+  if (choice) {
+    choice->label = chosen;
+    choice->hand_distance_m = best_hand;
+  }
   mask.setTo(255, labels == chosen);
   return mask;
 }

@@ -33,20 +33,27 @@ cv::Mat1f ComputeDisparity(const cv::Mat1b& left, const cv::Mat1b& right, const 
                            double min_disparity_px, double max_disparity_px,
                            const DisparityOptions& options);
 
-// Segmentation by depth discontinuity: 4-connected regions of valid disparity whose neighbours
-// differ by at most `jump_px`; pixels at a larger jump or without disparity are boundaries (label
-// 0). Returns CV_32S labels 1..n.
-cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int* count);
+// Segmentation by depth discontinuity: regions of valid (non-NaN) disparity where pixels up to
+// `gap_px` apart are linked when their disparities differ by at most jump_px * max(1, distance / 2)
+// (gap_px = 1: plain 4-connectivity); pixels without disparity are label 0. Returns CV_32S labels
+// 1..n.
+cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int gap_px, int* count);
 
-// The tool's region: the label (of at least `min_pixels`) whose 3D points come closest to the hand
-// (points from the disparity through `q`, the disparity-to-depth matrix, at pixel + roi_origin;
-// the hand in the same rectified frame). The gripper holds the tool, so the tool's region reaches
-// the hand even when the hand itself is outside the image. Empty mask when no label comes within
-// `max_distance_m`; `distance_m` (optional) receives the chosen label's distance.
+// The tool's region among the labels of at least `min_pixels` (3D points from the disparity
+// through `q`, the disparity-to-depth matrix, at pixel + roi_origin; hand and target in the same
+// rectified frame): leaving out those with more than 20 % of their points within
+// `target_radius_m` of the target (its own block), of those reaching within `hand_reach_m` of the
+// hand, the one best bridging hand and target: the least sum of its distance to the hand and to
+// the target (each the 5th percentile over its points). Empty mask when none qualifies.
+struct RegionChoice {
+  int label = 0;
+  double hand_distance_m = 0;
+};
 cv::Mat1b PickToolRegion(const cv::Mat1i& labels, int count, const cv::Mat1f& disparity,
                          const cv::Point& roi_origin, const Eigen::Matrix4d& q,
-                         const Eigen::Vector3d& hand, double max_distance_m, int min_pixels,
-                         double* distance_m = nullptr);
+                         const Eigen::Vector3d& hand, const Eigen::Vector3d& target,
+                         double hand_reach_m, double target_radius_m, int min_pixels,
+                         RegionChoice* choice = nullptr);
 
 // The boundary pixels of a mask (mask pixels with a 4-neighbour outside it or on the image edge).
 std::vector<cv::Point> BoundaryPixels(const cv::Mat1b& mask);
