@@ -208,9 +208,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.sgbm_block_size, "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.sgbm_uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
-  bool no_levelset = false, sgbm_five_way = false;
-  stereo_tip_detect_cmd->add_flag("--no-levelset", no_levelset,
-                                  "Skip the level set: the depth region is the contour (ablation)");
+  bool with_levelset = false, sgbm_five_way = false;
+  stereo_tip_detect_cmd->add_flag("--levelset", with_levelset,
+                                  "Refine the depth region with the Chan-Vese level set (paper 1)");
   stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,
                                   "SGBM with 5 directions (MODE_SGBM) instead of 3 (3WAY)");
   stereo_tip_detect_cmd->add_option("--sgbm-p1", so.sgbm_p1, "SGBM P1 / block_size^2");
@@ -226,6 +226,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option("--mu", so.mu, "Level set: length weight");
   stereo_tip_detect_cmd->add_option("--levelset-ring-px", so.levelset_ring_px,
                                     "Level set domain: the ring around the region (0: the window)");
+  stereo_tip_detect_cmd->add_option("--levelset-disc-bit-lengths", so.levelset_disc_bit_lengths,
+                                    "Level set only within this many bit lengths of the end");
   stereo_tip_detect_cmd->add_option("--levelset-core-px", so.levelset_core_px,
                                     "The region eroded by this stays inside (0: unconstrained)");
   stereo_tip_detect_cmd->add_option("--window-bit-lengths", so.window_bit_lengths,
@@ -425,7 +427,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       return RunImport(import_options, out, err);
     }
     if (stereo_tip_detect_cmd->parsed()) {
-      so.levelset = !no_levelset;
+      so.levelset = with_levelset;
       so.sgbm_three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);
     }

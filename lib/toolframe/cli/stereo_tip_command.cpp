@@ -32,6 +32,7 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"levelset", o.levelset},
           {"levelset_ring_px", o.levelset_ring_px},
           {"levelset_core_px", o.levelset_core_px},
+          {"levelset_disc_bit_lengths", o.levelset_disc_bit_lengths},
           {"window_bit_lengths", o.window_bit_lengths},
           {"depth_margin_m", o.depth_margin_m},
           {"depth_jump_px", o.depth_jump_px},

@@ -89,7 +89,11 @@ struct Failure {
 };
 
 // One level set run in one image: the contour, shrunk from the dilated initial region.
-cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorOptions& o) {
+// `target_px` and `radius_px` (> 0): the level set's domain is also limited to a disc of that
+// radius around the region's point nearest the target (the bit's end), where "inside" is the bit
+// and "outside" its local background; the rest of the region is kept as the depth found it.
+cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorOptions& o,
+                 const Eigen::Vector2d& target_px, double radius_px) {
   if (!o.levelset) return region.clone();
   const cv::Mat1b initial = Dilate(region, o.expand_px);
   if (cv::countNonZero(initial) == static_cast<int>(initial.total())) return region.clone();
@@ -100,11 +104,30 @@ cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorO
   lo.max_iterations = o.levelset_max_iterations;
   lo.shrink_only = true;
   if (o.levelset_ring_px > 0) lo.domain = Dilate(initial, o.levelset_ring_px);
+  cv::Mat1b disc;
+  if (radius_px > 0) {
+    double best = std::numeric_limits<double>::infinity();
+    cv::Point end;
+    for (const cv::Point& p : BoundaryPixels(region)) {
+      const double d2 = std::pow(p.x - target_px.x(), 2) + std::pow(p.y - target_px.y(), 2);
+      if (d2 < best) {
+        best = d2;
+        end = p;
+      }
+    }
+    disc = cv::Mat1b(region.size(), uchar(0));
+    cv::circle(disc, end, static_cast<int>(std::lround(radius_px)), 255, cv::FILLED);
+    if (lo.domain.empty()) lo.domain = cv::Mat1b(region.size(), uchar(255));
+    lo.domain = lo.domain & disc;
+    // Outside the disc the region stays as it is.
+    cv::Mat1b keep = region & ~disc;
+    lo.keep_inside = keep;
+  }
   if (o.levelset_core_px > 0) {
     cv::Mat1b core;
     cv::erode(region, core, cv::getStructuringElement(cv::MORPH_ELLIPSE,
                                                       {2 * o.levelset_core_px + 1, 2 * o.levelset_core_px + 1}));
-    lo.keep_inside = core;
+    lo.keep_inside = lo.keep_inside.empty() ? core : cv::Mat1b(core | lo.keep_inside);
   }
   const levelset::ChanVeseResult r = levelset::ChanVese(grey, initial, lo);
   if (!o.debug_dir.empty()) {
@@ -112,7 +135,9 @@ cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorO
                  r.iterations, r.converged ? 1 : 0, r.c_inside, r.c_outside,
                  cv::countNonZero(initial), cv::countNonZero(r.inside));
   }
-  return BestOverlap(r.inside, region);
+  cv::Mat1b inside = r.inside;
+  if (!disc.empty()) inside = (inside & disc) | (region & ~disc);
+  return BestOverlap(inside, region);
 }
 
 void DrawOverlay(const cv::Mat& left, const cv::Rect& roi, const cv::Mat1b& contour_mask,
@@ -242,7 +267,9 @@ Detection DetectFrame(const dataset::StereoSource& source,
     const cv::Mat1b grey_roi = left(roi);
     Debug(o, frame.id, "region", region);
     Debug(o, frame.id, "grey", grey_roi);
-    contour = Refine(grey_roi, region, o);
+    const double bit_px = bit_prior * f / target.z();
+    contour = Refine(grey_roi, region, o, target_px - Eigen::Vector2d(roi.x, roi.y),
+                     o.levelset_disc_bit_lengths * bit_px);
     Debug(o, frame.id, "contour", contour);
     t2 = Clock::now();
     d.times.levelset = Ms(t, t2);
@@ -282,7 +309,11 @@ Detection DetectFrame(const dataset::StereoSource& source,
         cv::morphologyEx(carried, carried, cv::MORPH_CLOSE,
                          cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
         if (cv::countNonZero(carried) > 0) {
-          const cv::Mat1b right_contour = Refine(right(right_roi), carried, o);
+          const Eigen::Vector3d target_r = target - Eigen::Vector3d(rs.baseline_m, 0, 0);
+          const cv::Mat1b right_contour =
+              Refine(right(right_roi), carried, o,
+                     rs.right.Project(target_r) - Eigen::Vector2d(right_roi.x, right_roi.y),
+                     o.levelset_disc_bit_lengths * bit_prior * f / target.z());
           const Eigen::Vector3d target_right = target - Eigen::Vector3d(rs.baseline_m, 0, 0);
           const Eigen::Vector2d target_right_px = rs.right.Project(target_right);
           right_axis = FindTipAndAxis(right_contour, target_right_px - Eigen::Vector2d(right_roi.x, right_roi.y));

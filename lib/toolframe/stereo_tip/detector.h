@@ -44,15 +44,20 @@ struct DetectorOptions {
   // > 0: the region eroded by this many pixels stays inside (the level set trims the depth
   // boundary's fattening but cannot remove a thin bit the depth found; 0: unconstrained).
   int levelset_core_px = 2;
+  // > 0: the level set works only within a disc of this many bit lengths around the region's
+  // end nearest the target (the bit against its local background); 0: on the whole region.
+  double levelset_disc_bit_lengths = 1.3;
   double mu = 10.0, lambda_inside = 1.0, lambda_outside = 1.0;
   int levelset_max_iterations = 300;
-  bool levelset = true;  // false: the depth region itself is the contour (an ablation)
+  // The level set of Appendix A on the region (true), or the depth region itself as the contour
+  // (false, the default: measured, docs/stereo-tip.md "Why the level set is off by default").
+  bool levelset = false;
   int sgbm_p1 = 8, sgbm_p2 = 32;  // per channel, times block_size^2
   // Second point and the decision (sec. 4.1).
   double aspect_threshold = 2.0;
   // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's
   // choice) or "both-images" (the tip and axis found in the right image too, triangulated).
-  std::string depth_from = "both-images";
+  std::string depth_from = "disparity";
   // Sanity checks (sec. 4.1): the two points' distance within [2/3, 4/3] of the bit length
   // (from the dataset's tool prior, else this; <= 0: unknown, check skipped); their reprojection
   // onto the right image within these of the tip and axis found there.

@@ -1,0 +1,89 @@
+// The whole detector on the embedded demo dataset (through the loader, as a user's recording), its
+// thread independence, and its per-frame failures on bad input.
+#include "toolframe/stereo_tip/detector.h"
+
+#include <gtest/gtest.h>
+
+#include "common/test_util.h"
+#include "toolframe/dataset/truth.h"
+#include "toolframe/stereo_tip/eval.h"
+
+namespace toolframe::stereo_tip {
+namespace {
+
+namespace fs = std::filesystem;
+using toolframe::testing::SourceDir;
+using toolframe::testing::TempDir;
+
+fs::path Demo() { return SourceDir() / "datasets" / "stereo-drill-demo"; }
+
+TEST(Detector, DemoDatasetRegressionBounds) {
+  const dataset::Dataset data = dataset::Dataset::Open(Demo());
+  const std::vector<Detection> d = DetectAll(data, DetectorOptions{});
+  ASSERT_EQ(d.size(), 20u);
+  const EvalReport r = Evaluate(dataset::ReadTruth(data.truth_path()), d, EvalOptions{});
+  // Measured on 2026-12-12 (docs/results.md): 11 of 17 visible tips found within 10 mm and 10
+  // degrees, 1 false positive of 3, median tip error 2.8 mm. The bounds leave one frame of slack
+  // either way so that a harmless change passes and a regression does not.
+  EXPECT_GE(r.counts.at("success"), 10);
+  EXPECT_LE(r.counts.at("false positive"), 1);
+  EXPECT_LT(r.tip_error_mm_success.median, 4.0);
+  for (const Detection& x : d) {
+    EXPECT_NE(x.status, Status::kFailed) << x.frame_id << ": " << x.reason;
+    if (x.status == Status::kFound) {
+      ASSERT_TRUE(x.hand_from_tip.has_value());
+      EXPECT_GE(x.aspect_ratio, 2.0);
+      EXPECT_TRUE(x.checks_passed);
+    } else {
+      EXPECT_FALSE(x.reason.empty()) << x.frame_id;
+    }
+  }
+}
+
+TEST(Detector, ThreadsDoNotChangeTheResult) {
+  const dataset::Dataset data = dataset::Dataset::Open(Demo());
+  DetectorOptions one, two;
+  two.threads = 2;
+  const std::vector<Detection> a = DetectAll(data, one), b = DetectAll(data, two);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].frame_id, b[i].frame_id);
+    EXPECT_EQ(a[i].status, b[i].status);
+    EXPECT_EQ(a[i].tip_in_camera, b[i].tip_in_camera);  // the same arithmetic: bit-identical
+  }
+}
+
+TEST(Detector, BadFramesAreFailedRecordsWithAReason) {
+  TempDir tmp;
+  const fs::path dir = tmp.path() / "d";
+  toolframe::testing::CopyTree(Demo(), dir);
+  nlohmann::json m = toolframe::testing::ReadJson(dir / "dataset.json");
+  m["frames"][1].erase("target_in_camera");
+  // The hand 1 m behind the camera.
+  m["frames"][2]["camera_from_hand"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, -1, 0, 0, 0, 1};
+  fs::remove(dir / m["frames"][3]["files"]["right"].get<std::string>());
+  toolframe::testing::WriteJson(dir / "dataset.json", m);
+  const dataset::Dataset data = dataset::Dataset::Open(dir);
+  const std::vector<Detection> d = DetectAll(data, DetectorOptions{});
+  ASSERT_EQ(d.size(), 20u);
+  EXPECT_EQ(d[1].status, Status::kFailed);
+  EXPECT_NE(d[1].reason.find("target_in_camera"), std::string::npos) << d[1].reason;
+  EXPECT_EQ(d[2].status, Status::kFailed);
+  EXPECT_NE(d[2].reason.find("behind the camera"), std::string::npos) << d[2].reason;
+  EXPECT_EQ(d[3].status, Status::kFailed);
+  EXPECT_NE(d[3].reason.find("right"), std::string::npos) << d[3].reason;
+  EXPECT_NE(d[0].status, Status::kFailed);  // the run went on
+}
+
+TEST(Detector, BadOptionsNameTheFlag) {
+  DetectorOptions o;
+  o.sgbm_block_size = 4;
+  EXPECT_NE(o.Problem().find("--sgbm-block-size"), std::string::npos);
+  o = DetectorOptions{};
+  o.depth_from = "laser";
+  EXPECT_NE(o.Problem().find("--depth-from"), std::string::npos);
+  EXPECT_EQ(DetectorOptions{}.Problem(), "");
+}
+
+}  // namespace
+}  // namespace toolframe::stereo_tip

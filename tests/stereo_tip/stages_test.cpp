@@ -1,0 +1,150 @@
+// The detector's stages on constructed images and masks with known answers.
+#include "toolframe/stereo_tip/stages.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+namespace toolframe::stereo_tip {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// A bar 6 px wide and 80 px long (the bit) leaving a 40x40 block (the chuck) to the right, its
+// free end at x = 40.
+cv::Mat1b BitOnChuck() {
+  cv::Mat1b m(100, 200, uchar(0));
+  m(cv::Rect(40, 47, 80, 6)).setTo(255);
+  m(cv::Rect(120, 30, 40, 40)).setTo(255);
+  return m;
+}
+
+TEST(Stages, SegmentationBridgesSmallHolesButNotDepthJumps) {
+  cv::Mat1f d(60, 120, 20.0f);                    // background
+  cv::Mat1f(20, 60, 50.0f).copyTo(d(cv::Rect(20, 20, 60, 20)));  // an object in front
+  d(cv::Rect(49, 20, 2, 20)).setTo(kNaN);          // a 2 px hole across it
+  int count = 0;
+  cv::Mat1i labels = SegmentByDepth(d, 1.5, 3, &count);
+  EXPECT_EQ(count, 2);                             // background and the object, bridged
+  EXPECT_EQ(labels(30, 25), labels(30, 75));
+  EXPECT_NE(labels(30, 25), labels(5, 5));
+  EXPECT_EQ(labels(30, 49), 0);
+  labels = SegmentByDepth(d, 1.5, 1, &count);      // plain 4-connectivity: the hole splits it
+  EXPECT_EQ(count, 3);
+  EXPECT_NE(labels(30, 25), labels(30, 75));
+}
+
+TEST(Stages, RegionPickedIsTheBridgeBetweenHandAndTarget) {
+  // Rectified camera f = 500, c = (100, 50), baseline 0.1 m: disparity = 50 / z.
+  Eigen::Matrix4d q;
+  q << 1, 0, 0, -100, 0, 1, 0, -50, 0, 0, 0, 500, 0, 0, 1.0 / 0.1, 0;
+  cv::Mat1i labels(100, 200, 0);
+  cv::Mat1f disparity(100, 200, kNaN);
+  auto put = [&](const cv::Rect& r, int label, double z) {
+    labels(r).setTo(label);
+    disparity(r).setTo(static_cast<float>(50.0 / z));
+  };
+  put(cv::Rect(60, 45, 100, 10), 1, 0.5);   // the tool, from near the hand to near the target
+  put(cv::Rect(20, 45, 30, 30), 2, 0.5);    // the target's block, around the target
+  put(cv::Rect(150, 80, 40, 15), 3, 0.5);   // clutter near the hand only
+  const auto at = [](double u, double v, double z) {
+    return Eigen::Vector3d((u - 100) * z / 500, (v - 50) * z / 500, z);
+  };
+  const Eigen::Vector3d target = at(35, 50, 0.5), hand = at(175, 50, 0.5);
+  RegionChoice choice;
+  const cv::Mat1b mask =
+      PickToolRegion(labels, 3, disparity, {0, 0}, q, hand, target, 0.45, 0.015, 50, &choice);
+  EXPECT_EQ(choice.label, 1);
+  EXPECT_EQ(cv::countNonZero(mask), 1000);
+  // Nothing reaches the hand: nothing is picked.
+  EXPECT_EQ(cv::countNonZero(PickToolRegion(labels, 3, disparity, {0, 0}, q, at(100, 50, 3.0),
+                                            target, 0.45, 0.015, 50)),
+            0);
+}
+
+TEST(Stages, TipAxisAndSecondPointOfABitOnItsChuck) {
+  const cv::Mat1b mask = BitOnChuck();
+  const std::optional<TipAndAxis> axis = FindTipAndAxis(mask, {10.0, 50.0});
+  ASSERT_TRUE(axis.has_value());
+  // The tip: the boundary pixel nearest the target, on the bar's free end (x = 40).
+  EXPECT_EQ(axis->tip_px.x(), 40.0);
+  EXPECT_NEAR(axis->tip_px.y(), 50.0, 3.0);
+  // The axis: along the bar into the chuck, within the bar's slenderness (6 / 120 rad ~ 3 deg).
+  EXPECT_GT(axis->direction.x(), std::cos(3.5 * M_PI / 180));
+  EXPECT_GT(axis->length_px, 110.0);
+  const SecondPoint second = FindSecondPoint(mask, *axis);
+  // Where the bar enters the chuck (x = 120), +-2 px; aspect = 80 / 6 within the pixel
+  // quantisation of the width (+-1 px).
+  EXPECT_NEAR(second.px.x(), 120.0, 2.0);
+  EXPECT_NEAR(second.aspect_ratio, 80.0 / 6.0, 80.0 / 6.0 - 80.0 / 7.0);
+}
+
+TEST(Stages, ABlobHasALowAspectRatio) {
+  cv::Mat1b blob(100, 100, uchar(0));
+  cv::circle(blob, {50, 50}, 25, 255, cv::FILLED);
+  const std::optional<TipAndAxis> axis = FindTipAndAxis(blob, {0.0, 50.0});
+  ASSERT_TRUE(axis.has_value());
+  EXPECT_LT(FindSecondPoint(blob, *axis).aspect_ratio, 2.0);  // the paper's threshold
+}
+
+TEST(Stages, SegmentInsideSamplesEveryHalfPixel) {
+  const cv::Mat1b mask = BitOnChuck();
+  EXPECT_TRUE(SegmentInside(mask, {41, 50}, {150, 50}));
+  EXPECT_FALSE(SegmentInside(mask, {41, 50}, {150, 35}));  // leaves the bar
+  EXPECT_TRUE(FindTipAndAxis(cv::Mat1b(10, 10, uchar(0)), {0, 0}) == std::nullopt);
+}
+
+TEST(Stages, DisparityAlongTheBitIgnoresOutliers) {
+  const cv::Mat1b mask = BitOnChuck();
+  cv::Mat1f d(mask.size(), kNaN);
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 40; x < 160; ++x) d(y, x) = 60.0f + 0.05f * static_cast<float>(x - 40);
+  d(cv::Rect(70, 45, 4, 10)).setTo(5.0f);  // a stretch of wrong matches
+  TipAndAxis axis;
+  axis.tip_px = {40, 50};
+  axis.direction = {1, 0};
+  axis.length_px = 120;
+  const std::optional<Eigen::Vector2d> line = DisparityAlongAxis(d, mask, axis, 80);
+  ASSERT_TRUE(line.has_value());
+  // Exact data apart from the rejected outliers: the fit is exact to float rounding.
+  EXPECT_NEAR((*line)(0), 60.0, 1e-3);
+  EXPECT_NEAR((*line)(1), 0.05, 1e-5);
+}
+
+TEST(Stages, DisparityOfATexturedPlaneInFrontOfATexturedBackground) {
+  cv::RNG rng(2026);  // reseeded: the texture is the same every run
+  cv::Mat1b texture(200, 400);
+  rng.fill(texture, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(texture, texture, {3, 3}, 0.8);
+  // Right image: the background shifted by 20 px, the plane (x 200-280, y 60-140) by 50 px.
+  cv::Mat1b left = texture.clone(), right(texture.size(), uchar(0));
+  for (int y = 0; y < 200; ++y)
+    for (int x = 0; x < 400; ++x) right(y, x) = texture(y, std::min(399, x + 20));
+  cv::Mat1b plane(80, 80);
+  rng.fill(plane, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(plane, plane, {3, 3}, 0.8);
+  plane.copyTo(left(cv::Rect(200, 60, 80, 80)));
+  plane.copyTo(right(cv::Rect(150, 60, 80, 80)));
+  DisparityOptions options;
+  const cv::Rect roi(150, 20, 200, 160);
+  const cv::Mat1f d = ComputeDisparity(left, right, roi, 0, 64, options);
+  std::vector<float> on_plane, off_plane;
+  for (int y = 70; y < 130; ++y)
+    for (int x = 210; x < 270; ++x)
+      if (!std::isnan(d(y - roi.y, x - roi.x))) on_plane.push_back(d(y - roi.y, x - roi.x));
+  for (int y = 25; y < 50; ++y)
+    for (int x = 160; x < 340; ++x)
+      if (!std::isnan(d(y - roi.y, x - roi.x))) off_plane.push_back(d(y - roi.y, x - roi.x));
+  ASSERT_GT(on_plane.size(), 3000u);  // of 3600: most pixels matched
+  ASSERT_GT(off_plane.size(), 3500u);
+  std::nth_element(on_plane.begin(), on_plane.begin() + on_plane.size() / 2, on_plane.end());
+  std::nth_element(off_plane.begin(), off_plane.begin() + off_plane.size() / 2, off_plane.end());
+  // Integer shifts of a random texture: SGBM's sub-pixel estimate within 0.25 px.
+  EXPECT_NEAR(on_plane[on_plane.size() / 2], 50.0, 0.25);
+  EXPECT_NEAR(off_plane[off_plane.size() / 2], 20.0, 0.25);
+}
+
+}  // namespace
+}  // namespace toolframe::stereo_tip
