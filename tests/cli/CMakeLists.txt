@@ -29,3 +29,19 @@ foreach(scene "stereo-tip --count 3 --width 320 --height 240 --focal-px 300"
 endforeach()
 set_tests_properties(toolframe_e2e_default_dataset toolframe_e2e_default_info toolframe_e2e_missing_dataset
   toolframe_e2e_tool_samples PROPERTIES LABELS "e2e" TIMEOUT 60)
+# The stereo-tip detector, its evaluation and the ROC sweep on the embedded demo dataset, end to
+# end; then the tool it wrote validates and exports.
+set(st_dir ${CMAKE_CURRENT_BINARY_DIR}/e2e_stereo_tip)
+add_test(NAME toolframe_e2e_stereo_tip
+  COMMAND sh -c "rm -rf '${st_dir}' && T='$<TARGET_FILE:toolframe>' && D='${PROJECT_SOURCE_DIR}/datasets/stereo-drill-demo' && \
+$T stereo-tip --dataset $D --out '${st_dir}' --overlays --threads 2 && \
+$T eval stereo-tip --dataset $D --detections '${st_dir}/detections.jsonl' --tool '${st_dir}/tool.json' --out '${st_dir}' && \
+$T eval roc --dataset $D --detections '${st_dir}/detections.jsonl' --out '${st_dir}' && \
+$T tool validate '${st_dir}/tool.json' && test -s '${st_dir}/overlays/0001.png' && test -s '${st_dir}/roc.csv' && \
+$T export --tool '${st_dir}/tool.json' --grasp g0001 --format kuka --force")
+set_tests_properties(toolframe_e2e_stereo_tip PROPERTIES LABELS "e2e" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "TOOL_DATA")
+add_test(NAME toolframe_e2e_stereo_tip_bad_dataset
+  COMMAND toolframe stereo-tip --dataset ${PROJECT_SOURCE_DIR}/datasets/no-such --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_st_bad)
+set_tests_properties(toolframe_e2e_stereo_tip_bad_dataset PROPERTIES LABELS "e2e" TIMEOUT 60
+  PASS_REGULAR_EXPRESSION "error: .*no-such")
