@@ -214,6 +214,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,
                                   "SGBM with 5 directions (MODE_SGBM) instead of 3 (3WAY)");
   stereo_tip_detect_cmd->add_option("--sgbm-p1", so.sgbm_p1, "SGBM P1 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--sgbm-lr-check-px", so.sgbm_lr_check_px,
+                                    "SGBM left-right check, px (< 0: off)");
+  stereo_tip_detect_cmd->add_option("--sgbm-speckle-window", so.sgbm_speckle_window,
+                                    "SGBM speckle filter window, px (0: off)");
   stereo_tip_detect_cmd->add_option("--sgbm-p2", so.sgbm_p2, "SGBM P2 / block_size^2");
   stereo_tip_detect_cmd->add_option("--depth-gap-px", so.depth_gap_px,
                                     "Segmentation links pixels this far apart");
@@ -238,6 +242,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Disparity search: depths within this of hand and target, m");
   stereo_tip_detect_cmd->add_option("--reprojection-tolerance-px", so.reprojection_tolerance_px,
                                     "Sanity check: tip reprojection in the right image, px");
+  stereo_tip_detect_cmd->add_option("--occlusion-margin-m", so.occlusion_margin_m,
+                                    "Sanity check: nothing this much nearer just beyond the tip (0: off)");
   stereo_tip_detect_cmd->add_option("--axis-tolerance-deg", so.axis_tolerance_deg,
                                     "Sanity check: axis reprojection in the right image, deg");
 

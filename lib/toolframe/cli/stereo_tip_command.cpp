@@ -29,6 +29,8 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"sgbm_three_way", o.sgbm_three_way},
           {"sgbm_p1", o.sgbm_p1},
           {"sgbm_p2", o.sgbm_p2},
+          {"sgbm_lr_check_px", o.sgbm_lr_check_px},
+          {"sgbm_speckle_window", o.sgbm_speckle_window},
           {"levelset", o.levelset},
           {"levelset_ring_px", o.levelset_ring_px},
           {"levelset_core_px", o.levelset_core_px},
@@ -49,7 +51,8 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"depth_from", o.depth_from},
           {"bit_length_m", o.bit_length_m},
           {"reprojection_tolerance_px", o.reprojection_tolerance_px},
-          {"axis_tolerance_deg", o.axis_tolerance_deg}};
+          {"axis_tolerance_deg", o.axis_tolerance_deg},
+          {"occlusion_margin_m", o.occlusion_margin_m}};
 }
 
 double Median(std::vector<double> v) {

@@ -55,6 +55,7 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
           frame.tip_px[role] = {uv[0], uv[1]};
         }
       }
+      if (const auto n = f.Find("negative")) frame.negative = n->NonEmptyString();
       if (const auto h = f.Find("hinge")) {
         HingeTruth hinge;
         hinge.axis_in_camera = h->At("axis_in_camera").UnitVector3();

@@ -30,6 +30,9 @@ struct TruthFrame {
   std::optional<Eigen::Vector3d> axis_in_camera;  // unit, out of the tip
   std::map<std::string, Eigen::Vector2d> tip_px;  // image role ("left", "right", "image") -> pixel
   std::optional<HingeTruth> hinge;
+  // Extension (toolframe synth): why a designed negative trial has no visible tip ("no bit", "tip
+  // occluded", "tip out of view"); empty otherwise, also when the tip is hidden by chance.
+  std::string negative;
 };
 
 struct Truth {

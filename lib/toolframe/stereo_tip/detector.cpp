@@ -230,6 +230,8 @@ Detection DetectFrame(const dataset::StereoSource& source,
     dopt.three_way = o.sgbm_three_way;
     dopt.p1_per_channel_px = o.sgbm_p1;
     dopt.p2_per_channel_px = o.sgbm_p2;
+    dopt.disp12_max_diff = o.sgbm_lr_check_px;
+    dopt.speckle_window = o.sgbm_speckle_window;
     const cv::Mat1f disparity = ComputeDisparity(left, right, roi, d_min, d_max, dopt);
     Clock::time_point t2 = Clock::now();
     d.times.disparity = Ms(t, t2);
@@ -366,6 +368,30 @@ Detection DetectFrame(const dataset::StereoSource& source,
       d.checks_passed = false;
       d.check_reason = "the two points are " + Fixed(d.measured_length_m * 1000, 1) +
                        " mm apart, not within 2/3..4/3 of the " + Fixed(bit * 1000, 1) + " mm bit";
+    }
+    // (iii, toolframe's) The tip must not be an occlusion boundary: just beyond it along the
+    // axis nothing may be nearer to the camera by more than occlusion_margin_m (a plate, the
+    // target or the hand hiding the real tip would make the visible end look like one).
+    if (d.checks_passed && o.occlusion_margin_m > 0) {
+      double nearest = p_tip.z();
+      const Eigen::Vector2d tip_roi = tip_rect - roi_origin;
+      const Eigen::Vector2d n(-axis->direction.y(), axis->direction.x());
+      for (int step = 2; step <= 8; ++step) {
+        for (int k = -2; k <= 2; ++k) {
+          const Eigen::Vector2d q = tip_roi - axis->direction * step + n * k;
+          const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
+          if (x < 0 || y < 0 || x >= disparity.cols || y >= disparity.rows) continue;
+          const float dd = disparity(y, x);
+          if (std::isnan(dd)) continue;
+          const double z = fb / (dd - rs.disparity_offset_px);
+          if (z > 0) nearest = std::min(nearest, z);
+        }
+      }
+      if (p_tip.z() - nearest > o.occlusion_margin_m) {
+        d.checks_passed = false;
+        d.check_reason = "the tip ends at something " + Fixed((p_tip.z() - nearest) * 1000, 0) +
+                         " mm nearer to the camera: occluded";
+      }
     }
     if (d.checks_passed && !right_axis) {
       d.checks_passed = false;

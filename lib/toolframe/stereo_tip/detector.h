@@ -16,7 +16,7 @@ namespace toolframe::stereo_tip {
 
 struct DetectorOptions {
   // Disparity (cv::StereoSGBM; docs/stereo-tip.md for how the defaults were chosen).
-  int sgbm_block_size = 5;
+  int sgbm_block_size = 3;
   int sgbm_uniqueness_ratio = 10;
   int sgbm_downsample = 1;     // 2: half resolution (faster, loses thin bits)
   bool sgbm_three_way = true;  // MODE_SGBM_3WAY; false: MODE_SGBM (5 directions)
@@ -52,7 +52,9 @@ struct DetectorOptions {
   // The level set of Appendix A on the region (true), or the depth region itself as the contour
   // (false, the default: measured, docs/stereo-tip.md "Why the level set is off by default").
   bool levelset = false;
-  int sgbm_p1 = 8, sgbm_p2 = 32;  // per channel, times block_size^2
+  int sgbm_p1 = 8, sgbm_p2 = 12;  // per channel, times block_size^2
+  int sgbm_lr_check_px = 1;       // left-right consistency (disp12MaxDiff); < 0: off
+  int sgbm_speckle_window = 100;  // px; 0: no speckle filter
   // Second point and the decision (sec. 4.1).
   double aspect_threshold = 2.0;
   // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's
@@ -63,6 +65,9 @@ struct DetectorOptions {
   // onto the right image within these of the tip and axis found there.
   double bit_length_m = 0.0;
   double reprojection_tolerance_px = 4.0;
+  // toolframe's third check: beyond the tip along the axis nothing is nearer by more than this
+  // (m); 0 disables it.
+  double occlusion_margin_m = 0.05;
   double axis_tolerance_deg = 10.0;
   int threads = 1;
   // Non-empty: writes each frame's stages there as PNGs (<id>_disparity, _region, _initial,

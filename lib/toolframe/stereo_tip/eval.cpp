@@ -24,6 +24,7 @@ const char* OutcomeName(Outcome outcome) {
     case Outcome::kWrongOrientation: return "wrong orientation";
     case Outcome::kFalsePositive: return "false positive";
     case Outcome::kTrueNegative: return "true negative";
+    case Outcome::kHiddenTipFound: return "hidden tip found";
   }
   return "not found";
 }
@@ -54,7 +55,7 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& d
   std::vector<double> tip_all, axis_all, tip_ok, axis_ok;
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (const char* name : {"success", "not found", "wrong position", "wrong orientation",
-                           "false positive", "true negative"})
+                           "false positive", "true negative", "hidden tip found"})
     report.counts[name] = 0;
   for (const Detection& d : detections) {
     const dataset::TruthFrame* t = truth.FindFrame(d.frame_id);
@@ -68,6 +69,10 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& d
                   : d.status == Status::kFound;
     if (!e.visible) {
       e.outcome = e.found ? Outcome::kFalsePositive : Outcome::kTrueNegative;
+      if (e.found && t->negative.empty() && t->tip_in_camera &&
+          (d.tip_in_camera - *t->tip_in_camera).norm() <= options.position_tolerance_m) {
+        e.outcome = Outcome::kHiddenTipFound;
+      }
       ++report.not_visible;
     } else {
       ++report.visible;

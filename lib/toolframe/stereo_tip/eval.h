@@ -22,7 +22,14 @@ struct EvalOptions {
   std::optional<double> aspect_threshold;
 };
 
-enum class Outcome { kSuccess, kNotFound, kWrongPosition, kWrongOrientation, kFalsePositive, kTrueNegative };
+// kHiddenTipFound: a frame whose tip the truth marks as not visible only because it is hidden by
+// chance (by the hand, the target or clutter, in either view; no designed negative), found
+// within the position tolerance of the real tip: the bit was detected, so it is no false
+// positive, but it is not counted as a success either.
+enum class Outcome {
+  kSuccess, kNotFound, kWrongPosition, kWrongOrientation, kFalsePositive, kTrueNegative,
+  kHiddenTipFound
+};
 const char* OutcomeName(Outcome outcome);  // "success", "not found", ...
 
 struct FrameEval {
