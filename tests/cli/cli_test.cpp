@@ -20,7 +20,7 @@ using toolframe::testing::WriteText;
 using cli::testing::Result;
 using cli::testing::RunArgs;
 
-const std::string kDefault = (SourceDir() / "datasets" / "default").string();
+const std::string kDefault = (SourceDir() / "datasets" / "third_party" / "middlebury").string();
 
 TEST(Cli, VersionPrintsTheToolkitVersion) {
   const Result r = RunArgs({"--version"});

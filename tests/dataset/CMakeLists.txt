@@ -8,10 +8,13 @@ set(samples ${PROJECT_SOURCE_DIR}/datasets/third_party/contract-samples)
 add_test(NAME toolframe_dataset_schema
   COMMAND ${TOOLFRAME_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_schema.py ${schema_dir}/dataset.schema.json
     ${samples}/stereo-tsukuba/dataset.json ${samples}/mono-chessboard/dataset.json
-    ${samples}/rgbd-table-mug/dataset.json ${PROJECT_SOURCE_DIR}/datasets/default/dataset.json)
+    ${samples}/rgbd-table-mug/dataset.json ${PROJECT_SOURCE_DIR}/datasets/default/dataset.json
+    ${PROJECT_SOURCE_DIR}/datasets/third_party/middlebury/dataset.json
+    ${PROJECT_SOURCE_DIR}/datasets/motion-drill-demo/dataset.json ${PROJECT_SOURCE_DIR}/datasets/flap-demo/dataset.json)
 add_test(NAME toolframe_truth_schema
   COMMAND ${TOOLFRAME_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_schema.py ${schema_dir}/truth.schema.json
-    ${PROJECT_SOURCE_DIR}/datasets/default/truth.json)
+    ${PROJECT_SOURCE_DIR}/datasets/default/truth.json ${PROJECT_SOURCE_DIR}/datasets/third_party/middlebury/truth.json
+    ${PROJECT_SOURCE_DIR}/datasets/motion-drill-demo/truth.json ${PROJECT_SOURCE_DIR}/datasets/flap-demo/truth.json)
 add_test(NAME toolframe_dataset_schema_rejects
   COMMAND ${TOOLFRAME_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_schema.py --expect-invalid ${schema_dir}/dataset.schema.json
     ${CMAKE_CURRENT_SOURCE_DIR}/schema-invalid/no-format.json

@@ -43,7 +43,7 @@ TEST(Samples, EveryContractSampleValidates) {
 }
 
 TEST(Samples, DefaultDatasetValidatesWithItsTruth) {
-  const ValidationReport report = ValidateDataset(SourceDir() / "datasets" / "default", Quiet());
+  const ValidationReport report = ValidateDataset(SourceDir() / "datasets" / "third_party" / "middlebury", Quiet());
   EXPECT_TRUE(report.ok()) << Problems(report);
   EXPECT_TRUE(report.truth_checked);
   EXPECT_EQ(report.frames, 2u);
@@ -165,7 +165,7 @@ TEST(PcdHeader, ParsesAndChecksAgainstTheData) {
 }
 
 TEST(Truth, ParsesAndCrossChecksWithTheManifest) {
-  const Dataset dataset = Dataset::Open(SourceDir() / "datasets" / "default");
+  const Dataset dataset = Dataset::Open(SourceDir() / "datasets" / "third_party" / "middlebury");
   const Truth truth = ReadTruth(dataset.truth_path());
   EXPECT_EQ(truth.frames.size(), 2u);
   EXPECT_FALSE(truth.frames[0].tip_visible);
@@ -180,7 +180,7 @@ TEST(Truth, ParsesAndCrossChecksWithTheManifest) {
 
 TEST(Loader, ValidationCollectsEveryBadFrameInOrder) {
   TempDir tmp;
-  CopyTree(SourceDir() / "datasets" / "default", tmp.path() / "d");
+  CopyTree(SourceDir() / "datasets" / "third_party" / "middlebury", tmp.path() / "d");
   const std::filesystem::path dir = tmp.path() / "d";
   WriteText(dir / "left" / "tsukuba.bmp", "not an image");
   std::filesystem::remove(dir / "right" / "cones.tif");

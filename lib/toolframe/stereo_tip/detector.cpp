@@ -220,7 +220,9 @@ Detection DetectFrame(const dataset::StereoSource& source,
     }
     // The search: from the target's depth minus the margin out to infinity, so that the background
     // gets its own (small) disparities and stands apart from the tool by a depth jump.
-    const double z_near = std::max(0.05, target.z() - o.hand_reach_m);
+    // Nearest depth searched: the nearer of hand and target, less the depth margin (the tool lies
+    // between them; a tool reaching nearer to the camera than its hand is not one we handle).
+    const double z_near = std::max(0.1, std::min(hand.z(), target.z()) - o.depth_margin_m);
     const double d_min = rs.disparity_offset_px;
     const double d_max = fb / z_near + rs.disparity_offset_px;
     DisparityOptions dopt;
