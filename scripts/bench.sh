@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --preset release >/dev/null
-benches=(toolframe_dataset_bench toolframe_pivot_bench toolframe_formats_bench toolframe_render_bench toolframe_synth_bench)
+benches=(toolframe_dataset_bench toolframe_pivot_bench toolframe_formats_bench toolframe_render_bench toolframe_synth_bench
+         toolframe_stereo_tip_bench)
 cmake --build --preset release -j "$(nproc)" --target "${benches[@]}"
 for bench in "${benches[@]}"; do
   echo "== $bench"

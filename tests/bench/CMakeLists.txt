@@ -18,3 +18,8 @@ toolframe_warnings(toolframe_render_bench)
 add_executable(toolframe_synth_bench synth_bench.cpp)
 target_link_libraries(toolframe_synth_bench PRIVATE toolframe::synth benchmark::benchmark)
 toolframe_warnings(toolframe_synth_bench)
+add_executable(toolframe_stereo_tip_bench stereo_tip_bench.cpp)
+target_link_libraries(toolframe_stereo_tip_bench PRIVATE toolframe::stereo_tip toolframe::dataset
+  benchmark::benchmark opencv_imgcodecs)
+target_compile_definitions(toolframe_stereo_tip_bench PRIVATE TOOLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+toolframe_warnings(toolframe_stereo_tip_bench)
