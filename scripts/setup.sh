@@ -20,7 +20,7 @@ PACKAGES=(
   # tests and benchmarks
   libbenchmark-dev libgmock-dev libgtest-dev
   # scripts: plots, schema checks
-  python3 python3-jsonschema python3-matplotlib python3-numpy
+  python3 python3-jsonschema python3-matplotlib python3-numpy python3-skimage
 )
 
 missing=()

@@ -23,3 +23,6 @@ target_link_libraries(toolframe_stereo_tip_bench PRIVATE toolframe::stereo_tip t
   benchmark::benchmark opencv_imgcodecs)
 target_compile_definitions(toolframe_stereo_tip_bench PRIVATE TOOLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 toolframe_warnings(toolframe_stereo_tip_bench)
+add_executable(toolframe_levelset_compare levelset_compare.cpp)
+target_link_libraries(toolframe_levelset_compare PRIVATE toolframe::levelset opencv_imgcodecs)
+toolframe_warnings(toolframe_levelset_compare)

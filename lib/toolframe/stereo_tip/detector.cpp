@@ -270,6 +270,12 @@ Detection DetectFrame(const dataset::StereoSource& source,
 
     const cv::Mat1b grey_roi = left(roi);
     Debug(o, frame.id, "region", region);
+    Debug(o, frame.id, "initial", Dilate(region, o.expand_px));
+    if (!o.debug_dir.empty()) {
+      WriteFileAtomic(fs::path(o.debug_dir) / (frame.id + "_roi.txt"),
+                      std::to_string(roi.x) + " " + std::to_string(roi.y) + " " +
+                          std::to_string(roi.width) + " " + std::to_string(roi.height) + "\n");
+    }
     Debug(o, frame.id, "grey", grey_roi);
     const double bit_px = bit_prior * f / target.z();
     contour = Refine(grey_roi, region, o, target_px - Eigen::Vector2d(roi.x, roi.y),
