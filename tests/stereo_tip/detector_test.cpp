@@ -77,7 +77,7 @@ TEST(Detector, BadFramesAreFailedRecordsWithAReason) {
 
 TEST(Detector, BadOptionsNameTheFlag) {
   DetectorOptions o;
-  o.sgbm_block_size = 4;
+  o.disparity.block_size = 4;
   EXPECT_NE(o.Problem().find("--sgbm-block-size"), std::string::npos);
   o = DetectorOptions{};
   o.depth_from = "laser";

@@ -205,23 +205,23 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Write each frame's stage images (PNG) there");
   stereo_tip_detect_cmd->add_option("--bit-length-m", so.bit_length_m,
                                     "Bit length when the dataset gives none (sanity check)");
-  stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.sgbm_block_size, "SGBM block size");
-  stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.sgbm_uniqueness_ratio,
+  stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.disparity.block_size, "SGBM block size");
+  stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.disparity.uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
   bool with_levelset = false, sgbm_five_way = false;
   stereo_tip_detect_cmd->add_flag("--levelset", with_levelset,
                                   "Refine the depth region with the Chan-Vese level set (paper 1)");
   stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,
                                   "SGBM with 5 directions (MODE_SGBM) instead of 3 (3WAY)");
-  stereo_tip_detect_cmd->add_option("--sgbm-p1", so.sgbm_p1, "SGBM P1 / block_size^2");
-  stereo_tip_detect_cmd->add_option("--sgbm-lr-check-px", so.sgbm_lr_check_px,
+  stereo_tip_detect_cmd->add_option("--sgbm-p1", so.disparity.p1_per_channel_px, "SGBM P1 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--sgbm-lr-check-px", so.disparity.disp12_max_diff,
                                     "SGBM left-right check, px (< 0: off)");
-  stereo_tip_detect_cmd->add_option("--sgbm-speckle-window", so.sgbm_speckle_window,
+  stereo_tip_detect_cmd->add_option("--sgbm-speckle-window", so.disparity.speckle_window,
                                     "SGBM speckle filter window, px (0: off)");
-  stereo_tip_detect_cmd->add_option("--sgbm-p2", so.sgbm_p2, "SGBM P2 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--sgbm-p2", so.disparity.p2_per_channel_px, "SGBM P2 / block_size^2");
   stereo_tip_detect_cmd->add_option("--depth-gap-px", so.depth_gap_px,
                                     "Segmentation links pixels this far apart");
-  stereo_tip_detect_cmd->add_option("--sgbm-downsample", so.sgbm_downsample,
+  stereo_tip_detect_cmd->add_option("--sgbm-downsample", so.disparity.downsample,
                                     "Disparity at 1/N resolution (1 or 2)");
   stereo_tip_detect_cmd->add_option("--depth-jump-px", so.depth_jump_px,
                                     "Disparity step that separates regions, px");
@@ -434,7 +434,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     }
     if (stereo_tip_detect_cmd->parsed()) {
       so.levelset = with_levelset;
-      so.sgbm_three_way = !sgbm_five_way;
+      so.disparity.three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);
     }
     if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);

@@ -23,14 +23,14 @@ using stereo_tip::Detection;
 using stereo_tip::Status;
 
 nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
-  return {{"sgbm_block_size", o.sgbm_block_size},
-          {"sgbm_uniqueness_ratio", o.sgbm_uniqueness_ratio},
-          {"sgbm_downsample", o.sgbm_downsample},
-          {"sgbm_three_way", o.sgbm_three_way},
-          {"sgbm_p1", o.sgbm_p1},
-          {"sgbm_p2", o.sgbm_p2},
-          {"sgbm_lr_check_px", o.sgbm_lr_check_px},
-          {"sgbm_speckle_window", o.sgbm_speckle_window},
+  return {{"sgbm_block_size", o.disparity.block_size},
+          {"sgbm_uniqueness_ratio", o.disparity.uniqueness_ratio},
+          {"sgbm_downsample", o.disparity.downsample},
+          {"sgbm_three_way", o.disparity.three_way},
+          {"sgbm_p1", o.disparity.p1_per_channel_px},
+          {"sgbm_p2", o.disparity.p2_per_channel_px},
+          {"sgbm_lr_check_px", o.disparity.disp12_max_diff},
+          {"sgbm_speckle_window", o.disparity.speckle_window},
           {"levelset", o.levelset},
           {"levelset_ring_px", o.levelset_ring_px},
           {"levelset_core_px", o.levelset_core_px},

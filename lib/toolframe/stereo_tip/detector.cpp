@@ -225,16 +225,7 @@ Detection DetectFrame(const dataset::StereoSource& source,
     const double z_near = std::max(0.1, std::min(hand.z(), target.z()) - o.depth_margin_m);
     const double d_min = rs.disparity_offset_px;
     const double d_max = fb / z_near + rs.disparity_offset_px;
-    DisparityOptions dopt;
-    dopt.block_size = o.sgbm_block_size;
-    dopt.uniqueness_ratio = o.sgbm_uniqueness_ratio;
-    dopt.downsample = o.sgbm_downsample;
-    dopt.three_way = o.sgbm_three_way;
-    dopt.p1_per_channel_px = o.sgbm_p1;
-    dopt.p2_per_channel_px = o.sgbm_p2;
-    dopt.disp12_max_diff = o.sgbm_lr_check_px;
-    dopt.speckle_window = o.sgbm_speckle_window;
-    const cv::Mat1f disparity = ComputeDisparity(left, right, roi, d_min, d_max, dopt);
+    const cv::Mat1f disparity = ComputeDisparity(left, right, roi, d_min, d_max, o.disparity);
     Clock::time_point t2 = Clock::now();
     d.times.disparity = Ms(t, t2);
     t = t2;
@@ -488,9 +479,11 @@ const char* StatusName(Status status) {
 }
 
 std::string DetectorOptions::Problem() const {
-  if (sgbm_block_size < 3 || sgbm_block_size > 11 || sgbm_block_size % 2 == 0)
+  if (disparity.block_size < 3 || disparity.block_size > 11 || disparity.block_size % 2 == 0)
     return "--sgbm-block-size: an odd number in 3..11";
-  if (sgbm_downsample != 1 && sgbm_downsample != 2) return "--sgbm-downsample: 1 or 2";
+  if (disparity.downsample != 1 && disparity.downsample != 2) return "--sgbm-downsample: 1 or 2";
+  if (!(disparity.p1_per_channel_px > 0 && disparity.p2_per_channel_px > disparity.p1_per_channel_px))
+    return "--sgbm-p2: must be greater than --sgbm-p1 (> 0)";
   if (!(window_bit_lengths > 0.5 && window_bit_lengths < 20)) return "--window-bit-lengths: in (0.5, 20)";
   if (!(hand_reach_m > 0)) return "--hand-reach-m: must be > 0";
   if (!(depth_margin_m > 0 && depth_margin_m < 2)) return "--depth-margin-m: in (0, 2)";

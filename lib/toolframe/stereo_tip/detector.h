@@ -14,12 +14,22 @@
 
 namespace toolframe::stereo_tip {
 
+// Semi-global matching (cv::StereoSGBM), defaults chosen by measurement (docs/stereo-tip.md: the
+// synthetic tuning sets and the Middlebury pairs agree on block 3 / P2 12).
+struct DisparityOptions {
+  int block_size = 3;            // odd, 3..11
+  int p1_per_channel_px = 8;     // P1 = this * block_size^2
+  int p2_per_channel_px = 12;    // P2 = this * block_size^2 (OpenCV's example uses 32)
+  int uniqueness_ratio = 10;     // percent
+  int speckle_window = 100;      // px; 0 disables speckle filtering
+  int speckle_range = 2;         // disparity levels (x16 internally)
+  int disp12_max_diff = 1;       // left-right consistency, px; < 0 disables
+  bool three_way = true;         // MODE_SGBM_3WAY (faster) instead of MODE_SGBM (5 directions)
+  int downsample = 1;            // 1, or 2: half resolution (faster, loses thin bits)
+};
+
 struct DetectorOptions {
-  // Disparity (cv::StereoSGBM; docs/stereo-tip.md for how the defaults were chosen).
-  int sgbm_block_size = 3;
-  int sgbm_uniqueness_ratio = 10;
-  int sgbm_downsample = 1;     // 2: half resolution (faster, loses thin bits)
-  bool sgbm_three_way = true;  // MODE_SGBM_3WAY; false: MODE_SGBM (5 directions)
+  DisparityOptions disparity;
   // The working window: a square around the target's pixel, this many bit lengths (the dataset's
   // tool prior, else bit_length_m, else 0.1 m) either side, and depths within depth_margin_m of
   // the target's. The tip is the contour point closest to the target (sec. 3), so it lies in it.
@@ -52,9 +62,6 @@ struct DetectorOptions {
   // The level set of Appendix A on the region (true), or the depth region itself as the contour
   // (false, the default: measured, docs/stereo-tip.md "Why the level set is off by default").
   bool levelset = false;
-  int sgbm_p1 = 8, sgbm_p2 = 12;  // per channel, times block_size^2
-  int sgbm_lr_check_px = 1;       // left-right consistency (disp12MaxDiff); < 0: off
-  int sgbm_speckle_window = 100;  // px; 0: no speckle filter
   // Second point and the decision (sec. 4.1).
   double aspect_threshold = 2.0;
   // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's

@@ -10,21 +10,10 @@
 #include <vector>
 
 #include "toolframe/levelset/chan_vese.h"
+#include "toolframe/stereo_tip/detector.h"
 
 namespace toolframe::stereo_tip {
 
-// Semi-global matching (cv::StereoSGBM). Defaults chosen by measurement (docs/stereo-tip.md).
-struct DisparityOptions {
-  int block_size = 5;            // odd, 3..11
-  int p1_per_channel_px = 8;     // P1 = this * block_size^2 (OpenCV's recommendation)
-  int p2_per_channel_px = 32;    // P2 = this * block_size^2
-  int uniqueness_ratio = 10;     // percent
-  int speckle_window = 100;      // px; 0 disables speckle filtering
-  int speckle_range = 2;         // disparity levels (x16 internally)
-  int disp12_max_diff = 1;       // left-right consistency, px; < 0 disables
-  bool three_way = true;         // MODE_SGBM_3WAY (faster) instead of MODE_SGBM
-  int downsample = 2;            // compute at 1/downsample resolution (1 or 2), disparities rescaled
-};
 
 // Disparity (px, full resolution) over `roi` of the rectified left image, NaN where SGBM gives
 // none; the search spans [min_disparity_px, max_disparity_px]. The right image is read from
