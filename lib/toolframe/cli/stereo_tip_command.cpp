@@ -162,7 +162,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
   }
 
   std::map<std::string, int> counts;
-  std::vector<double> total, disparity, segmentation, levelset, geometry;
+  std::vector<double> total, disparity, segmentation, levelset, right, geometry;
   for (const Detection& d : detections) {
     ++counts[stereo_tip::StatusName(d.status)];
     if (d.status == Status::kFailed) continue;
@@ -170,6 +170,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     disparity.push_back(d.times.disparity);
     segmentation.push_back(d.times.segmentation);
     levelset.push_back(d.times.levelset);
+    right.push_back(d.times.right);
     geometry.push_back(d.times.geometry);
   }
   if (options.json) {
@@ -177,7 +178,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     j["frames"] = detections.size();
     j["status"] = counts;
     j["median_ms"] = {{"total", Median(total)},       {"disparity", Median(disparity)},
-                      {"segmentation", Median(segmentation)}, {"levelset", Median(levelset)},
+                      {"segmentation", Median(segmentation)}, {"levelset", Median(levelset)}, {"right", Median(right)},
                       {"geometry", Median(geometry)}};
     j["grasps"] = grasp_summary;
     out << j.dump(2) << "\n";
@@ -187,7 +188,8 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
         << counts["failed"] << " failed\n";
     out << std::fixed << std::setprecision(1) << "median per frame " << Median(total)
         << " ms (disparity " << Median(disparity) << ", segmentation " << Median(segmentation)
-        << ", level set " << Median(levelset) << ", geometry " << Median(geometry) << ")\n";
+        << ", level set " << Median(levelset) << ", right image " << Median(right) << ", geometry "
+        << Median(geometry) << ")\n";
     for (const auto& g : grasp_summary) {
       out << "grasp " << (g["grasp"].get<std::string>().empty() ? "(default)" : g["grasp"].get<std::string>()) << ": ";
       if (g.contains("tip_in_hand_mm")) {

@@ -218,10 +218,9 @@ Detection DetectFrame(const dataset::StereoSource& source,
     if (roi.width < 16 || roi.height < 16) {
       throw Failure{Status::kNotFound, "the target projects outside the image"};
     }
-    // The search: from the target's depth minus the margin out to infinity, so that the background
-    // gets its own (small) disparities and stands apart from the tool by a depth jump.
-    // Nearest depth searched: the nearer of hand and target, less the depth margin (the tool lies
-    // between them; a tool reaching nearer to the camera than its hand is not one we handle).
+    // The search: from infinity (disparity 0: the background gets its own small disparities and
+    // stands apart from the tool by a depth jump) to the nearer of hand and target less the depth
+    // margin (the tool lies between them; one reaching nearer to the camera is not handled).
     const double z_near = std::max(0.1, std::min(hand.z(), target.z()) - o.depth_margin_m);
     const double d_min = rs.disparity_offset_px;
     const double d_max = fb / z_near + rs.disparity_offset_px;
@@ -231,9 +230,9 @@ Detection DetectFrame(const dataset::StereoSource& source,
     t = t2;
 
     Debug(o, frame.id, "disparity", disparity);
-    // Only depths the tool can have take part: from depth_margin_m behind the target to
-    // hand_reach_m in front of it. The background, far behind, falls out here; what remains is
-    // cut at depth jumps.
+    // Only depths the tool can have take part: up to depth_margin_m behind the target, and no
+    // nearer than the search went. The background, far behind, falls out here; what remains is cut
+    // at depth jumps.
     cv::Mat1f gated = disparity.clone();
     {
       const double d_far = fb / (target.z() + o.depth_margin_m) + rs.disparity_offset_px;
@@ -243,8 +242,10 @@ Detection DetectFrame(const dataset::StereoSource& source,
     int count = 0;
     const cv::Mat1i labels = SegmentByDepth(gated, o.depth_jump_px, o.depth_gap_px, &count);
     if (!o.debug_dir.empty()) {
-      cv::Mat1b scaled;
-      labels.convertTo(scaled, CV_8U, 37.0);  // distinct grey levels (mod 256) per label
+      cv::Mat1b scaled(labels.size());
+      for (int y = 0; y < labels.rows; ++y)  // distinct hues per label: 37 l mod 256
+        for (int x = 0; x < labels.cols; ++x)
+          scaled(y, x) = static_cast<uchar>((labels(y, x) * 37) % 256);
       cv::Mat coloured;
       cv::applyColorMap(scaled, coloured, cv::COLORMAP_HSV);
       coloured.setTo(cv::Scalar::all(0), labels == 0);
@@ -310,20 +311,18 @@ Detection DetectFrame(const dataset::StereoSource& source,
         cv::morphologyEx(carried, carried, cv::MORPH_CLOSE,
                          cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
         if (cv::countNonZero(carried) > 0) {
-          const Eigen::Vector3d target_r = target - Eigen::Vector3d(rs.baseline_m, 0, 0);
-          const cv::Mat1b right_contour =
-              Refine(right(right_roi), carried, o,
-                     rs.right.Project(target_r) - Eigen::Vector2d(right_roi.x, right_roi.y),
-                     o.levelset_disc_bit_lengths * bit_prior * f / target.z());
-          const Eigen::Vector3d target_right = target - Eigen::Vector3d(rs.baseline_m, 0, 0);
-          const Eigen::Vector2d target_right_px = rs.right.Project(target_right);
-          right_axis = FindTipAndAxis(right_contour, target_right_px - Eigen::Vector2d(right_roi.x, right_roi.y));
+          const Eigen::Vector2d right_origin(right_roi.x, right_roi.y);
+          const Eigen::Vector2d target_right_px =
+              rs.right.Project(target - Eigen::Vector3d(rs.baseline_m, 0, 0)) - right_origin;
+          const cv::Mat1b right_contour = Refine(right(right_roi), carried, o, target_right_px,
+                                                 o.levelset_disc_bit_lengths * bit_px);
+          right_axis = FindTipAndAxis(right_contour, target_right_px);
           if (right_axis) right_axis->tip_px += Eigen::Vector2d(right_roi.x, right_roi.y);
         }
       }
     }
     t2 = Clock::now();
-    d.times.levelset += Ms(t, t2);
+    d.times.right = Ms(t, t2);
     t = t2;
 
     // 3D in the rectified left frame.

@@ -85,7 +85,9 @@ struct DetectorOptions {
 };
 
 struct StageTimesMs {
-  double load = 0, disparity = 0, segmentation = 0, levelset = 0, geometry = 0, total = 0;
+  // levelset: the left contour (0 without --levelset); right: carrying the contour to the right
+  // image and finding the tip and axis there (sanity check ii).
+  double load = 0, disparity = 0, segmentation = 0, levelset = 0, right = 0, geometry = 0, total = 0;
 };
 
 enum class Status { kFound, kNotFound, kRejected, kFailed };

@@ -72,7 +72,7 @@ nlohmann::ordered_json DetectionToJson(const Detection& d) {
     j["hand_from_tip"] = rows;
   }
   j["times_ms"] = {{"load", d.times.load},         {"disparity", d.times.disparity},
-                   {"segmentation", d.times.segmentation}, {"levelset", d.times.levelset},
+                   {"segmentation", d.times.segmentation}, {"levelset", d.times.levelset}, {"right", d.times.right},
                    {"geometry", d.times.geometry}, {"total", d.times.total}};
   return j;
 }
