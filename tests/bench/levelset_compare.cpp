@@ -1,5 +1,5 @@
-// toolframe_levelset_compare GREY.png INITIAL.png OUT.png [MU]: runs toolframe's Chan-Vese level set
-// (paper 1's parameters, no constraints) from the initial contour and writes the final mask;
+// toolframe_levelset_compare GREY.png INITIAL.png OUT.png [MU]: runs toolframe's Chan-Vese level
+// set (paper 1's parameters, no constraints) from the initial contour and writes the final mask;
 // prints "iterations <n> ms <t>" (the level set alone, image IO excluded). Used by
 // scripts/compare_levelset.py against scikit-image's chan_vese.
 #include <chrono>
@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   if (argc > 4) options.mu = std::stod(argv[4]);
   try {
     const auto start = std::chrono::steady_clock::now();
-    const toolframe::levelset::ChanVeseResult r = toolframe::levelset::ChanVese(grey, initial, options);
+    const toolframe::levelset::ChanVeseResult r =
+        toolframe::levelset::ChanVese(grey, initial, options);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     cv::imwrite(argv[3], r.inside);

@@ -1,6 +1,6 @@
 // The stereo-tip detector's speed per 640x480 pair on one thread (the embedded demo dataset), and
-// the disparity stage's accuracy on Middlebury pairs with ground truth (bad-pixel rates as counters)
-// for the SGBM settings compared in docs/stereo-tip.md. Run by hand: scripts/bench.sh.
+// the disparity stage's accuracy on Middlebury pairs with ground truth (bad-pixel rates as
+// counters) for the SGBM settings compared in docs/stereo-tip.md. Run by hand: scripts/bench.sh.
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core.hpp>
@@ -50,10 +50,12 @@ Scene Load(int which) {
     s.left = cv::imread(m + "left/cones.tif", cv::IMREAD_GRAYSCALE);
     s.right = cv::imread(m + "right/cones.tif", cv::IMREAD_GRAYSCALE);
     s.truth = cv::imread(m + "groundtruth/cones_disparity.tif", cv::IMREAD_UNCHANGED);
-    const cv::Mat1b visible = cv::imread(m + "groundtruth/cones_occlusion.png", cv::IMREAD_GRAYSCALE);
+    const cv::Mat1b visible =
+        cv::imread(m + "groundtruth/cones_occlusion.png", cv::IMREAD_GRAYSCALE);
     for (int y = 0; y < s.truth.rows; ++y)
       for (int x = 0; x < s.truth.cols; ++x)
-        if (!(s.truth(y, x) > 0) || !visible(y, x)) s.truth(y, x) = std::numeric_limits<float>::quiet_NaN();
+        if (!(s.truth(y, x) > 0) || !visible(y, x))
+          s.truth(y, x) = std::numeric_limits<float>::quiet_NaN();
     s.max_disparity = 64;
   }
   return s;
@@ -68,9 +70,10 @@ void BM_SgbmMiddlebury(benchmark::State& state) {
   o.p2_per_channel_px = static_cast<int>(state.range(2));
   const cv::Rect all(0, 0, s.left.cols, s.left.rows);
   cv::Mat1f d;
-  for (auto _ : state) d = toolframe::stereo_tip::ComputeDisparity(s.left, s.right, all, 0, s.max_disparity, o);
-  // Over pixels with ground truth (non-occluded for cones) and away from the left border SGBM cannot
-  // match: the share without a disparity, and with one off by more than 1 and 2 px.
+  for (auto _ : state)
+    d = toolframe::stereo_tip::ComputeDisparity(s.left, s.right, all, 0, s.max_disparity, o);
+  // Over pixels with ground truth (non-occluded for cones) and away from the left border SGBM
+  // cannot match: the share without a disparity, and with one off by more than 1 and 2 px.
   int n = 0, missing = 0, bad1 = 0, bad2 = 0;
   for (int y = 0; y < d.rows; ++y) {
     for (int x = s.max_disparity; x < d.cols; ++x) {

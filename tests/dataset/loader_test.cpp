@@ -43,7 +43,8 @@ TEST(Samples, EveryContractSampleValidates) {
 }
 
 TEST(Samples, DefaultDatasetValidatesWithItsTruth) {
-  const ValidationReport report = ValidateDataset(SourceDir() / "datasets" / "third_party" / "middlebury", Quiet());
+  const ValidationReport report =
+      ValidateDataset(SourceDir() / "datasets" / "third_party" / "middlebury", Quiet());
   EXPECT_TRUE(report.ok()) << Problems(report);
   EXPECT_TRUE(report.truth_checked);
   EXPECT_EQ(report.frames, 2u);

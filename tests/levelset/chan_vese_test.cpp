@@ -30,9 +30,9 @@ TEST(ChanVese, SignedDistanceIsHalfAPixelAtTheBoundary) {
   cv::Mat1b square(20, 20, uchar(0));
   square(cv::Rect(5, 5, 10, 10)).setTo(255);
   const cv::Mat1f phi = SignedDistance(square);
-  EXPECT_FLOAT_EQ(phi(5, 5), -0.5f);   // inside, on the boundary
-  EXPECT_FLOAT_EQ(phi(5, 4), 0.5f);    // outside, next to it
-  EXPECT_FLOAT_EQ(phi(9, 9), -4.5f);   // 5 px from the nearest outside pixel
+  EXPECT_FLOAT_EQ(phi(5, 5), -0.5f);  // inside, on the boundary
+  EXPECT_FLOAT_EQ(phi(5, 4), 0.5f);   // outside, next to it
+  EXPECT_FLOAT_EQ(phi(9, 9), -4.5f);  // 5 px from the nearest outside pixel
   EXPECT_FLOAT_EQ(phi(10, 0), 4.5f);
 }
 
@@ -49,7 +49,7 @@ TEST(ChanVese, ShrinksALooseContourOntoADiscAndLowersTheEnergy) {
   EXPECT_GT(MaskIoU(r.inside, disc), 0.95);
   EXPECT_LT(MaskIoU(initial, disc), 0.6);
   EXPECT_LT(r.energy, ChanVeseEnergy(image, SignedDistance(initial), options));
-  EXPECT_NEAR(r.c_inside, 170.0, 3.0);   // means of ~2800 and ~14000 noisy pixels
+  EXPECT_NEAR(r.c_inside, 170.0, 3.0);  // means of ~2800 and ~14000 noisy pixels
   EXPECT_NEAR(r.c_outside, 60.0, 3.0);
 }
 

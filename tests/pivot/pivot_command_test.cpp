@@ -78,7 +78,8 @@ json MatrixJson(const Rigid3& pose) {
 // The default dataset's manifest with its frames replaced by one frame per pose (the files are not
 // read: ReadManifest does not touch them).
 void WriteDataset(const fs::path& dir, const std::vector<Rigid3>& poses) {
-  json manifest = ReadJson(toolframe::testing::SourceDir() / "datasets/third_party/middlebury/dataset.json");
+  json manifest =
+      ReadJson(toolframe::testing::SourceDir() / "datasets/third_party/middlebury/dataset.json");
   const json frame = manifest["frames"][0];
   manifest["frames"] = json::array();
   for (std::size_t i = 0; i < poses.size(); ++i) {

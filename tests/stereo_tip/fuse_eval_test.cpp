@@ -95,7 +95,7 @@ Case Classes() {
   truth_frame("missed", true);
   detection("missed", Status::kNotFound, tip, axis, 1.6);  // right, but below the threshold
   truth_frame("empty", false);
-  detection("empty", Status::kFound, tip, axis, 2.5);       // a false positive
+  detection("empty", Status::kFound, tip, axis, 2.5);  // a false positive
   truth_frame("quiet", false);
   detection("quiet", Status::kNotFound, tip, axis, 1.3);
   return c;

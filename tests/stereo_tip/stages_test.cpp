@@ -22,16 +22,16 @@ cv::Mat1b BitOnChuck() {
 }
 
 TEST(Stages, SegmentationBridgesSmallHolesButNotDepthJumps) {
-  cv::Mat1f d(60, 120, 20.0f);                    // background
+  cv::Mat1f d(60, 120, 20.0f);                                   // background
   cv::Mat1f(20, 60, 50.0f).copyTo(d(cv::Rect(20, 20, 60, 20)));  // an object in front
-  d(cv::Rect(49, 20, 2, 20)).setTo(kNaN);          // a 2 px hole across it
+  d(cv::Rect(49, 20, 2, 20)).setTo(kNaN);                        // a 2 px hole across it
   int count = 0;
   cv::Mat1i labels = SegmentByDepth(d, 1.5, 3, &count);
-  EXPECT_EQ(count, 2);                             // background and the object, bridged
+  EXPECT_EQ(count, 2);  // background and the object, bridged
   EXPECT_EQ(labels(30, 25), labels(30, 75));
   EXPECT_NE(labels(30, 25), labels(5, 5));
   EXPECT_EQ(labels(30, 49), 0);
-  labels = SegmentByDepth(d, 1.5, 1, &count);      // plain 4-connectivity: the hole splits it
+  labels = SegmentByDepth(d, 1.5, 1, &count);  // plain 4-connectivity: the hole splits it
   EXPECT_EQ(count, 3);
   EXPECT_NE(labels(30, 25), labels(30, 75));
 }
@@ -46,9 +46,9 @@ TEST(Stages, RegionPickedIsTheBridgeBetweenHandAndTarget) {
     labels(r).setTo(label);
     disparity(r).setTo(static_cast<float>(50.0 / z));
   };
-  put(cv::Rect(60, 45, 100, 10), 1, 0.5);   // the tool, from near the hand to near the target
-  put(cv::Rect(20, 45, 30, 30), 2, 0.5);    // the target's block, around the target
-  put(cv::Rect(150, 80, 40, 15), 3, 0.5);   // clutter near the hand only
+  put(cv::Rect(60, 45, 100, 10), 1, 0.5);  // the tool, from near the hand to near the target
+  put(cv::Rect(20, 45, 30, 30), 2, 0.5);   // the target's block, around the target
+  put(cv::Rect(150, 80, 40, 15), 3, 0.5);  // clutter near the hand only
   const auto at = [](double u, double v, double z) {
     return Eigen::Vector3d((u - 100) * z / 500, (v - 50) * z / 500, z);
   };

@@ -1,7 +1,5 @@
 // The embedded demo datasets (datasets/<name>/) are what `toolframe synth demos` writes: the
 // committed copies are regenerated here and compared, and they validate.
-#include "toolframe/synth/demos.h"
-
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
@@ -10,6 +8,7 @@
 #include "common/test_util.h"
 #include "synth/synth_test_util.h"
 #include "toolframe/dataset/validate.h"
+#include "toolframe/synth/demos.h"
 
 namespace toolframe::synth {
 namespace {
@@ -61,8 +60,8 @@ TEST(DemoDatasets, CommittedCopiesAreWhatTheGeneratorWrites) {
     for (const auto& entry : fs::recursive_directory_iterator(committed))
       committed_files += entry.is_regular_file() ? 1 : 0;
     EXPECT_EQ(committed_files, files);
-    RecordProperty(demo.name + "_identical_files", std::to_string(identical) + "/" +
-                                                       std::to_string(files));
+    RecordProperty(demo.name + "_identical_files",
+                   std::to_string(identical) + "/" + std::to_string(files));
     std::cout << demo.name << ": " << identical << " of " << files << " files byte-identical\n";
 
     dataset::ValidateOptions validate;

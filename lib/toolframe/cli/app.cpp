@@ -189,8 +189,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "stereo-tip", "Paper 1's drill-bit detector: tip, axis and hand_from_tip per grasp");
   stereo_tip_detect_cmd->add_option("--dataset", stereo_tip_options.dataset_dir, "Dataset folder")
       ->required();
-  stereo_tip_detect_cmd->add_option("--out", stereo_tip_options.out_dir,
-                                    "Output folder (detections.jsonl, tool.json)")
+  stereo_tip_detect_cmd
+      ->add_option("--out", stereo_tip_options.out_dir,
+                   "Output folder (detections.jsonl, tool.json)")
       ->required();
   stereo_tip_detect_cmd->add_flag("--overlays", stereo_tip_options.overlays,
                                   "Write overlays/<frame>.png (contour, tip, axis)");
@@ -205,7 +206,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Write each frame's stage images (PNG) there");
   stereo_tip_detect_cmd->add_option("--bit-length-m", so.bit_length_m,
                                     "Bit length when the dataset gives none (sanity check)");
-  stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.disparity.block_size, "SGBM block size");
+  stereo_tip_detect_cmd->add_option("--sgbm-block-size", so.disparity.block_size,
+                                    "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.disparity.uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
   bool with_levelset = false, sgbm_five_way = false;
@@ -213,12 +215,14 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                   "Refine the depth region with the Chan-Vese level set (paper 1)");
   stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,
                                   "SGBM with 5 directions (MODE_SGBM) instead of 3 (3WAY)");
-  stereo_tip_detect_cmd->add_option("--sgbm-p1", so.disparity.p1_per_channel_px, "SGBM P1 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--sgbm-p1", so.disparity.p1_per_channel_px,
+                                    "SGBM P1 / block_size^2");
   stereo_tip_detect_cmd->add_option("--sgbm-lr-check-px", so.disparity.disp12_max_diff,
                                     "SGBM left-right check, px (< 0: off)");
   stereo_tip_detect_cmd->add_option("--sgbm-speckle-window", so.disparity.speckle_window,
                                     "SGBM speckle filter window, px (0: off)");
-  stereo_tip_detect_cmd->add_option("--sgbm-p2", so.disparity.p2_per_channel_px, "SGBM P2 / block_size^2");
+  stereo_tip_detect_cmd->add_option("--sgbm-p2", so.disparity.p2_per_channel_px,
+                                    "SGBM P2 / block_size^2");
   stereo_tip_detect_cmd->add_option("--depth-gap-px", so.depth_gap_px,
                                     "Segmentation links pixels this far apart");
   stereo_tip_detect_cmd->add_option("--sgbm-downsample", so.disparity.downsample,
@@ -242,8 +246,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Disparity search: depths within this of hand and target, m");
   stereo_tip_detect_cmd->add_option("--reprojection-tolerance-px", so.reprojection_tolerance_px,
                                     "Sanity check: tip reprojection in the right image, px");
-  stereo_tip_detect_cmd->add_option("--occlusion-margin-m", so.occlusion_margin_m,
-                                    "Sanity check: nothing this much nearer just beyond the tip (0: off)");
+  stereo_tip_detect_cmd->add_option(
+      "--occlusion-margin-m", so.occlusion_margin_m,
+      "Sanity check: nothing this much nearer just beyond the tip (0: off)");
   stereo_tip_detect_cmd->add_option("--axis-tolerance-deg", so.axis_tolerance_deg,
                                     "Sanity check: axis reprojection in the right image, deg");
 
@@ -251,10 +256,12 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   CLI::App* eval_cmd = app.add_subcommand("eval", "Evaluate detections against truth.json");
   eval_cmd->require_subcommand(1);
   EvalCommandOptions eval_options;
-  CLI::App* eval_st_cmd = eval_cmd->add_subcommand("stereo-tip", "Outcome classes and error statistics");
+  CLI::App* eval_st_cmd =
+      eval_cmd->add_subcommand("stereo-tip", "Outcome classes and error statistics");
   CLI::App* eval_roc_cmd = eval_cmd->add_subcommand("roc", "Sweep the aspect-ratio threshold");
   for (CLI::App* c : {eval_st_cmd, eval_roc_cmd}) {
-    c->add_option("--dataset", eval_options.dataset_dir, "Dataset folder (with truth.json)")->required();
+    c->add_option("--dataset", eval_options.dataset_dir, "Dataset folder (with truth.json)")
+        ->required();
     c->add_option("--detections", eval_options.detections_file, "detections.jsonl")->required();
     c->add_option("--position-tolerance-mm", eval_options.position_tolerance_mm,
                   "A tip farther from the truth is a wrong position");
@@ -264,7 +271,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   eval_st_cmd->add_option("--tool", eval_options.tool_file, "The fused tool.json, per grasp");
   eval_st_cmd->add_option("--out", eval_options.out_dir, "Folder for eval.json");
   eval_st_cmd->add_flag("--json", eval_options.json, "Print the report as JSON");
-  eval_roc_cmd->add_option("--out", eval_options.out_dir, "Folder for roc.csv and roc.json")->required();
+  eval_roc_cmd->add_option("--out", eval_options.out_dir, "Folder for roc.csv and roc.json")
+      ->required();
   eval_roc_cmd->add_option("--from", eval_options.roc_from, "First threshold");
   eval_roc_cmd->add_option("--to", eval_options.roc_to, "Last threshold");
   eval_roc_cmd->add_option("--step", eval_options.roc_step, "Threshold step");

@@ -27,7 +27,8 @@ struct Inputs {
 Inputs Read(const EvalCommandOptions& o) {
   Inputs in;
   const dataset::Dataset data = dataset::Dataset::Open(o.dataset_dir);
-  if (!data.has_truth()) throw InputError(data.truth_path().string(), "", "no truth.json: nothing to evaluate against");
+  if (!data.has_truth())
+    throw InputError(data.truth_path().string(), "", "no truth.json: nothing to evaluate against");
   in.truth = dataset::ReadTruth(data.truth_path());
   dataset::CheckTruthAgainst(in.truth, data.manifest(), data.truth_path().string());
   in.detections = stereo_tip::ReadDetections(o.detections_file);
@@ -40,8 +41,9 @@ Inputs Read(const EvalCommandOptions& o) {
   if (!o.tool_file.empty()) {
     const tool::ToolFile file = tool::ReadToolFile(o.tool_file);
     for (const tool::ToolFrame& t : file.tools) {
-      in.tools.emplace_back(t.grasp.value_or(""),
-                            t.quality.usable ? std::optional<Rigid3>(t.parent_from_child) : std::nullopt);
+      in.tools.emplace_back(t.grasp.value_or(""), t.quality.usable
+                                                      ? std::optional<Rigid3>(t.parent_from_child)
+                                                      : std::nullopt);
     }
   }
   return in;
@@ -77,18 +79,20 @@ int RunEvalStereoTip(const EvalCommandOptions& o, std::ostream& out, std::ostrea
     out << std::fixed << std::setprecision(1);
     out << "frames: " << r.visible << " with a visible tip, " << r.not_visible << " without\n";
     for (const auto& [name, n] : r.counts) out << "  " << name << ": " << n << "\n";
-    out << "success rate " << 100 * r.success_rate << " %, false positives " << r.counts.at("false positive")
-        << " of " << r.not_visible << " (tolerances " << o.position_tolerance_mm << " mm, "
-        << o.axis_tolerance_deg << " deg)\n";
-    out << std::setprecision(2) << "tip error (found, visible; n=" << r.tip_error_mm.n << "): median "
-        << r.tip_error_mm.median << " mm, mean " << r.tip_error_mm.mean << " +- " << r.tip_error_mm.std
-        << ", p95 " << r.tip_error_mm.p95 << "\n";
-    out << "axis error: median " << r.axis_error_deg.median << " deg, mean " << r.axis_error_deg.mean
-        << " +- " << r.axis_error_deg.std << ", p95 " << r.axis_error_deg.p95 << "\n";
+    out << "success rate " << 100 * r.success_rate << " %, false positives "
+        << r.counts.at("false positive") << " of " << r.not_visible << " (tolerances "
+        << o.position_tolerance_mm << " mm, " << o.axis_tolerance_deg << " deg)\n";
+    out << std::setprecision(2) << "tip error (found, visible; n=" << r.tip_error_mm.n
+        << "): median " << r.tip_error_mm.median << " mm, mean " << r.tip_error_mm.mean << " +- "
+        << r.tip_error_mm.std << ", p95 " << r.tip_error_mm.p95 << "\n";
+    out << "axis error: median " << r.axis_error_deg.median << " deg, mean "
+        << r.axis_error_deg.mean << " +- " << r.axis_error_deg.std << ", p95 "
+        << r.axis_error_deg.p95 << "\n";
     if (!r.grasps.empty()) {
-      out << "fused hand_from_tip (" << r.grasp_tip_error_mm.n << " usable grasps): tip error median "
-          << r.grasp_tip_error_mm.median << " mm (max " << r.grasp_tip_error_mm.max << "), axis median "
-          << r.grasp_axis_error_deg.median << " deg (max " << r.grasp_axis_error_deg.max << ")\n";
+      out << "fused hand_from_tip (" << r.grasp_tip_error_mm.n
+          << " usable grasps): tip error median " << r.grasp_tip_error_mm.median << " mm (max "
+          << r.grasp_tip_error_mm.max << "), axis median " << r.grasp_axis_error_deg.median
+          << " deg (max " << r.grasp_axis_error_deg.max << ")\n";
     }
     return kExitOk;
   } catch (const InputError& e) {
@@ -111,15 +115,21 @@ int RunEvalRoc(const EvalCommandOptions& o, std::ostream& out, std::ostream& err
     const std::vector<stereo_tip::RocRow> rows =
         stereo_tip::RocSweep(in.truth, in.detections, Options(o), o.roc_from, o.roc_to, o.roc_step);
     std::ostringstream csv;
-    csv << "threshold,success_rate,false_positive_rate,success,not_found,wrong_position,wrong_orientation,false_positives\n";
+    csv << "threshold,success_rate,false_positive_rate,success,not_found,wrong_position,wrong_"
+           "orientation,false_positives\n";
     nlohmann::ordered_json j = nlohmann::ordered_json::array();
     for (const stereo_tip::RocRow& r : rows) {
-      csv << r.threshold << "," << r.success_rate << "," << r.false_positive_rate << "," << r.success << ","
-          << r.not_found << "," << r.wrong_position << "," << r.wrong_orientation << "," << r.false_positives << "\n";
-      j.push_back({{"threshold", r.threshold}, {"success_rate", r.success_rate},
-                   {"false_positive_rate", r.false_positive_rate}, {"success", r.success},
-                   {"not_found", r.not_found}, {"wrong_position", r.wrong_position},
-                   {"wrong_orientation", r.wrong_orientation}, {"false_positives", r.false_positives}});
+      csv << r.threshold << "," << r.success_rate << "," << r.false_positive_rate << ","
+          << r.success << "," << r.not_found << "," << r.wrong_position << ","
+          << r.wrong_orientation << "," << r.false_positives << "\n";
+      j.push_back({{"threshold", r.threshold},
+                   {"success_rate", r.success_rate},
+                   {"false_positive_rate", r.false_positive_rate},
+                   {"success", r.success},
+                   {"not_found", r.not_found},
+                   {"wrong_position", r.wrong_position},
+                   {"wrong_orientation", r.wrong_orientation},
+                   {"false_positives", r.false_positives}});
     }
     fs::create_directories(o.out_dir);
     WriteFileAtomic(fs::path(o.out_dir) / "roc.csv", csv.str());

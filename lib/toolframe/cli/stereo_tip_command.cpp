@@ -83,11 +83,13 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
   std::error_code ec;
   fs::create_directories(options.out_dir, ec);
   if (ec) {
-    err << "error: " << options.out_dir << ": cannot create the output folder: " << ec.message() << "\n";
+    err << "error: " << options.out_dir << ": cannot create the output folder: " << ec.message()
+        << "\n";
     return kExitBadInput;
   }
   const std::vector<Detection> detections = stereo_tip::DetectAll(
-      *data, options.detector, options.overlays ? (fs::path(options.out_dir) / "overlays").string() : "");
+      *data, options.detector,
+      options.overlays ? (fs::path(options.out_dir) / "overlays").string() : "");
   if (detections.empty()) {
     err << "error: " << data->manifest_path().string() << ": no frame of a stereo sensor\n";
     return kExitBadInput;
@@ -100,9 +102,9 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     if (!by_grasp.count(d.grasp)) grasps.push_back(d.grasp);
     by_grasp[d.grasp].push_back(&d);
   }
-  const std::string name = !options.name.empty()            ? options.name
+  const std::string name = !options.name.empty()                 ? options.name
                            : !data->manifest().tool.name.empty() ? data->manifest().tool.name
-                                                                  : "tool";
+                                                                 : "tool";
   tool::ToolFile file;
   file.is_array = grasps.size() > 1;
   int usable = 0;
@@ -117,10 +119,11 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
       failed += d->status == Status::kFailed;
     }
     const std::optional<stereo_tip::FusedTip> fused = stereo_tip::FuseViews(views);
-    tool::ToolFrame frame = tool::MakeToolFrame(name, data->manifest().hand_frame, "tool_tip",
-                                                fused ? fused->hand_from_tip : Rigid3::Identity(),
-                                                "stereo-tip");
-    if (!grasp.empty() || file.is_array) frame.grasp = grasp.empty() ? std::string("default") : grasp;
+    tool::ToolFrame frame =
+        tool::MakeToolFrame(name, data->manifest().hand_frame, "tool_tip",
+                            fused ? fused->hand_from_tip : Rigid3::Identity(), "stereo-tip");
+    if (!grasp.empty() || file.is_array)
+      frame.grasp = grasp.empty() ? std::string("default") : grasp;
     frame.provenance.dataset_name = data->manifest().name;
     frame.provenance.config = Config(options.detector);
     nlohmann::ordered_json summary = {{"grasp", grasp}, {"frames", by_grasp[grasp].size()}};
@@ -131,11 +134,12 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
       frame.quality.views_rejected = fused->rejected + not_found + rejected + failed;
       if (fused->used >= 2) frame.quality.residual_rms_m = fused->position_rms_m;
       frame.covariance = fused->covariance;
-      frame.quality.extra = {{"axis_rms_deg", fused->axis_rms_rad * 180.0 / M_PI},
-                             {"frames_not_found", not_found},
-                             {"frames_rejected_by_checks", rejected},
-                             {"frames_failed", failed},
-                             {"roll", "not observable: x is the hand's x made orthogonal to the axis"}};
+      frame.quality.extra = {
+          {"axis_rms_deg", fused->axis_rms_rad * 180.0 / M_PI},
+          {"frames_not_found", not_found},
+          {"frames_rejected_by_checks", rejected},
+          {"frames_failed", failed},
+          {"roll", "not observable: x is the hand's x made orthogonal to the axis"}};
       ++usable;
       const Eigen::Vector3d t = fused->hand_from_tip.translation;
       summary["tip_in_hand_mm"] = {t.x() * 1000, t.y() * 1000, t.z() * 1000};
@@ -177,8 +181,11 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     nlohmann::ordered_json j;
     j["frames"] = detections.size();
     j["status"] = counts;
-    j["median_ms"] = {{"total", Median(total)},       {"disparity", Median(disparity)},
-                      {"segmentation", Median(segmentation)}, {"levelset", Median(levelset)}, {"right", Median(right)},
+    j["median_ms"] = {{"total", Median(total)},
+                      {"disparity", Median(disparity)},
+                      {"segmentation", Median(segmentation)},
+                      {"levelset", Median(levelset)},
+                      {"right", Median(right)},
                       {"geometry", Median(geometry)}};
     j["grasps"] = grasp_summary;
     out << j.dump(2) << "\n";
@@ -191,7 +198,9 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
         << ", level set " << Median(levelset) << ", right image " << Median(right) << ", geometry "
         << Median(geometry) << ")\n";
     for (const auto& g : grasp_summary) {
-      out << "grasp " << (g["grasp"].get<std::string>().empty() ? "(default)" : g["grasp"].get<std::string>()) << ": ";
+      out << "grasp "
+          << (g["grasp"].get<std::string>().empty() ? "(default)" : g["grasp"].get<std::string>())
+          << ": ";
       if (g.contains("tip_in_hand_mm")) {
         out << "tip in hand (" << g["tip_in_hand_mm"][0].get<double>() << ", "
             << g["tip_in_hand_mm"][1].get<double>() << ", " << g["tip_in_hand_mm"][2].get<double>()
@@ -200,7 +209,8 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
         out << "not usable: " << g["reason"].get<std::string>() << "\n";
       }
     }
-    out << "wrote " << (fs::path(options.out_dir) / "tool.json").string() << " and detections.jsonl\n";
+    out << "wrote " << (fs::path(options.out_dir) / "tool.json").string()
+        << " and detections.jsonl\n";
   }
   return usable > 0 ? kExitOk : kExitFailed;
 }

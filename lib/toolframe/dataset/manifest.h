@@ -81,7 +81,7 @@ struct Frame {
   // holds it, so the chain is optional and camera_from_hand is identity unless given.
   bool demonstration = false;
   bool has_hand_pose = true;  // false for tactile frames and demonstration frames without a chain
-  ToolPrior tool;                          // dataset's prior merged with the frame's override
+  ToolPrior tool;             // dataset's prior merged with the frame's override
   std::vector<double> joint_positions_rad;
   std::optional<Eigen::Vector3d> target_in_camera;
   std::optional<Eigen::Vector3d> contact_in_camera;

@@ -97,7 +97,8 @@ ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
   }
   const int initial = cv::countNonZero(initial_inside);
   if (initial == 0 || initial == static_cast<int>(initial_inside.total())) {
-    throw std::invalid_argument("ChanVese: the initial contour must enclose some but not all pixels");
+    throw std::invalid_argument(
+        "ChanVese: the initial contour must enclose some but not all pixels");
   }
   const cv::Mat1f image = ToFloat(grey);
   ChanVeseResult result;

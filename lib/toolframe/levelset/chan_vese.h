@@ -1,5 +1,6 @@
 // The two-phase Chan-Vese level set of paper 1, Appendix A: a contour that minimises
-//   E = mu * Length(G) + lambda_in * sum_inside |I - c_in|^2 + lambda_out * sum_outside |I - c_out|^2
+//   E = mu * Length(G) + lambda_in * sum_inside |I - c_in|^2 + lambda_out * sum_outside |I -
+//   c_out|^2
 // (eqs. A.1-A.4, regularised Heaviside H(z) = 1 / (1 + exp(-z))) by gradient descent (eq. A.5)
 // with periodic reinitialisation of phi to a signed distance. docs/levelset.md gives the
 // discretisation, the sign convention and the speed-ups (narrow band, normalised step).
@@ -10,9 +11,9 @@
 namespace toolframe::levelset {
 
 struct ChanVeseOptions {
-  double mu = 10.0;              // weight of the length term; grey levels 0..255 squared per pixel
-  double lambda_inside = 1.0;    // lambda_i
-  double lambda_outside = 1.0;   // lambda_o
+  double mu = 10.0;             // weight of the length term; grey levels 0..255 squared per pixel
+  double lambda_inside = 1.0;   // lambda_i
+  double lambda_outside = 1.0;  // lambda_o
   int max_iterations = 400;
   // The descent step, normalised: the 90th percentile of the band's speeds moves the contour this
   // far (px) per iteration, and no point moves farther (a CFL-like bound; the energy's gradient is
@@ -35,8 +36,8 @@ struct ChanVeseOptions {
 };
 
 struct ChanVeseResult {
-  cv::Mat1b inside;   // 255 inside the final contour, 0 outside
-  cv::Mat1f phi;      // the final level-set function: < 0 inside, signed distance in px
+  cv::Mat1b inside;  // 255 inside the final contour, 0 outside
+  cv::Mat1f phi;     // the final level-set function: < 0 inside, signed distance in px
   int iterations = 0;
   bool converged = false;
   double c_inside = 0.0, c_outside = 0.0;  // final mean intensities

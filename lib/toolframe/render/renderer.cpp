@@ -145,8 +145,8 @@ GLuint UploadTexture(const ImageRgb8& image, bool srgb) {
         flipped.begin() +
             static_cast<std::ptrdiff_t>(row * static_cast<std::size_t>(image.height - 1 - y)));
   }
-  glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8 : GL_RGB8, image.width, image.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
-               flipped.data());
+  glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8 : GL_RGB8, image.width, image.height, 0, GL_RGB,
+               GL_UNSIGNED_BYTE, flipped.data());
   glGenerateMipmap(GL_TEXTURE_2D);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);

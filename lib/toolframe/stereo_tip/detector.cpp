@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdio>
-#include <limits>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -61,7 +61,8 @@ cv::Mat1b BestOverlap(const cv::Mat1b& mask, const cv::Mat1b& reference) {
       if (labels(y, x) > 0 && reference(y, x)) ++overlap[static_cast<std::size_t>(labels(y, x))];
   cv::Mat1b out(mask.size(), uchar(0));
   if (n <= 1) return out;
-  const int best = static_cast<int>(std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin());
+  const int best =
+      static_cast<int>(std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin());
   if (overlap[static_cast<std::size_t>(best)] == 0) return out;
   out.setTo(255, labels == best);
   return out;
@@ -69,7 +70,8 @@ cv::Mat1b BestOverlap(const cv::Mat1b& mask, const cv::Mat1b& reference) {
 
 cv::Rect Clamp(const cv::Rect& r, const cv::Size& size) { return r & cv::Rect({0, 0}, size); }
 
-void Debug(const DetectorOptions& o, const std::string& id, const char* what, const cv::Mat& image) {
+void Debug(const DetectorOptions& o, const std::string& id, const char* what,
+           const cv::Mat& image) {
   if (o.debug_dir.empty()) return;
   cv::Mat out = image;
   if (image.type() == CV_32F) {
@@ -125,13 +127,15 @@ cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorO
   }
   if (o.levelset_core_px > 0) {
     cv::Mat1b core;
-    cv::erode(region, core, cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                                      {2 * o.levelset_core_px + 1, 2 * o.levelset_core_px + 1}));
+    cv::erode(region, core,
+              cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                        {2 * o.levelset_core_px + 1, 2 * o.levelset_core_px + 1}));
     lo.keep_inside = lo.keep_inside.empty() ? core : cv::Mat1b(core | lo.keep_inside);
   }
   const levelset::ChanVeseResult r = levelset::ChanVese(grey, initial, lo);
   if (!o.debug_dir.empty()) {
-    std::fprintf(stderr, "levelset: %d iterations, converged %d, c_in %.1f c_out %.1f, %d -> %d px\n",
+    std::fprintf(stderr,
+                 "levelset: %d iterations, converged %d, c_in %.1f c_out %.1f, %d -> %d px\n",
                  r.iterations, r.converged ? 1 : 0, r.c_inside, r.c_outside,
                  cv::countNonZero(initial), cv::countNonZero(r.inside));
   }
@@ -156,22 +160,26 @@ void DrawOverlay(const cv::Mat& left, const cv::Rect& roi, const cv::Mat1b& cont
     const Eigen::Vector2d far = tip + (second - tip) * 1.6;
     cv::line(canvas, cv::Point2d(tip.x(), tip.y()), cv::Point2d(far.x(), far.y()),
              cv::Scalar(255, 60, 0), 2, cv::LINE_AA);
-    cv::circle(canvas, cv::Point2d(second.x(), second.y()), 3, cv::Scalar(255, 200, 0), 1, cv::LINE_AA);
-    cv::circle(canvas, cv::Point2d(tip.x(), tip.y()), 4, cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA);
+    cv::circle(canvas, cv::Point2d(second.x(), second.y()), 3, cv::Scalar(255, 200, 0), 1,
+               cv::LINE_AA);
+    cv::circle(canvas, cv::Point2d(tip.x(), tip.y()), 4, cv::Scalar(0, 0, 255), cv::FILLED,
+               cv::LINE_AA);
   }
   std::string text = d.frame_id + " " + StatusName(d.status);
   if (d.has_geometry) text += "  aspect " + Fixed(d.aspect_ratio, 1);
   if (!d.reason.empty()) text += "  " + d.reason;
-  cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
-  cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3,
+              cv::LINE_AA);
+  cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1,
+              cv::LINE_AA);
   std::vector<std::uint8_t> bytes;
   cv::imencode(".png", canvas, bytes);
-  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(path,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
-Detection DetectFrame(const dataset::StereoSource& source,
-                      const dataset::Frame& frame, const DetectorOptions& o,
-                      const std::string& overlays_dir) {
+Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame& frame,
+                      const DetectorOptions& o, const std::string& overlays_dir) {
   Detection d;
   d.frame_id = frame.id;
   d.grasp = frame.grasp;
@@ -197,7 +205,8 @@ Detection DetectFrame(const dataset::StereoSource& source,
     const Eigen::Matrix3d r1 = rs.rectified_left_from_left;
     const Eigen::Vector3d hand = r1 * frame.camera_from_hand.translation;
     if (!(hand.z() > 0.05)) {
-      throw Failure{Status::kFailed, "the hand pose is behind the camera (z = " + Fixed(hand.z(), 3) + " m)"};
+      throw Failure{Status::kFailed,
+                    "the hand pose is behind the camera (z = " + Fixed(hand.z(), 3) + " m)"};
     }
     if (!frame.target_in_camera) {
       throw Failure{Status::kFailed,
@@ -208,13 +217,14 @@ Detection DetectFrame(const dataset::StereoSource& source,
     const double f = rs.focal_px, fb = rs.focal_px * rs.baseline_m;
     const Eigen::Vector2d target_px = rs.left.Project(target);
     const double bit_prior = frame.tool.tip_length_m ? *frame.tool.tip_length_m
-                             : o.bit_length_m > 0   ? o.bit_length_m
-                                                    : 0.1;
+                             : o.bit_length_m > 0    ? o.bit_length_m
+                                                     : 0.1;
     const double half = std::max(40.0, o.window_bit_lengths * bit_prior * f / target.z());
-    roi = Clamp(cv::Rect(static_cast<int>(std::floor(target_px.x() - half)),
-                         static_cast<int>(std::floor(target_px.y() - half)),
-                         static_cast<int>(std::ceil(2 * half)), static_cast<int>(std::ceil(2 * half))),
-                size);
+    roi = Clamp(
+        cv::Rect(static_cast<int>(std::floor(target_px.x() - half)),
+                 static_cast<int>(std::floor(target_px.y() - half)),
+                 static_cast<int>(std::ceil(2 * half)), static_cast<int>(std::ceil(2 * half))),
+        size);
     if (roi.width < 16 || roi.height < 16) {
       throw Failure{Status::kNotFound, "the target projects outside the image"};
     }
@@ -287,9 +297,10 @@ Detection DetectFrame(const dataset::StereoSource& source,
     second_rect = second.px + roi_origin;
 
     // The right image: the region carried over by its disparities, dilated, shrunk again.
-    const int shift_lo = static_cast<int>(std::floor(d_min)), shift_hi = static_cast<int>(std::ceil(d_max));
-    const cv::Rect right_roi = Clamp(
-        cv::Rect(roi.x - shift_hi, roi.y, roi.width + shift_hi - shift_lo, roi.height), size);
+    const int shift_lo = static_cast<int>(std::floor(d_min)),
+              shift_hi = static_cast<int>(std::ceil(d_max));
+    const cv::Rect right_roi =
+        Clamp(cv::Rect(roi.x - shift_hi, roi.y, roi.width + shift_hi - shift_lo, roi.height), size);
     std::optional<TipAndAxis> right_axis;
     if (right_roi.width >= 16) {
       cv::Mat1b carried(right_roi.size(), uchar(0));
@@ -298,13 +309,16 @@ Detection DetectFrame(const dataset::StereoSource& source,
         for (int x = 0; x < contour.cols; ++x)
           if (contour(y, x) && !std::isnan(disparity(y, x))) values.push_back(disparity(y, x));
       if (!values.empty()) {
-        std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
+        std::nth_element(values.begin(),
+                         values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2),
+                         values.end());
         const float median = values[values.size() / 2];
         for (int y = 0; y < contour.rows; ++y) {
           for (int x = 0; x < contour.cols; ++x) {
             if (!contour(y, x)) continue;
             const float dd = std::isnan(disparity(y, x)) ? median : disparity(y, x);
-            const int xr = static_cast<int>(std::lround(roi.x + x - dd + rs.disparity_offset_px)) - right_roi.x;
+            const int xr = static_cast<int>(std::lround(roi.x + x - dd + rs.disparity_offset_px)) -
+                           right_roi.x;
             if (xr >= 0 && xr < carried.cols) carried(y, xr) = 255;
           }
         }
@@ -338,7 +352,8 @@ Detection DetectFrame(const dataset::StereoSource& source,
       if (std::abs(right_axis->direction.y()) > 0.25) {
         const double s = (second_rect.y() - right_axis->tip_px.y()) / right_axis->direction.y();
         const double u_right = right_axis->tip_px.x() + s * right_axis->direction.x();
-        p_second = rs.PointFromDisparity(second_rect.x(), second_rect.y(), second_rect.x() - u_right);
+        p_second =
+            rs.PointFromDisparity(second_rect.x(), second_rect.y(), second_rect.x() - u_right);
         have = p_tip.allFinite() && p_second.allFinite();
       } else if (line) {
         p_second = rs.PointFromDisparity(second_rect.x(), second_rect.y(),
@@ -362,7 +377,8 @@ Detection DetectFrame(const dataset::StereoSource& source,
     // Sanity checks (sec. 4.1).
     const double bit = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
     d.checks_passed = true;
-    if (bit > 0 && (d.measured_length_m < 2.0 / 3.0 * bit || d.measured_length_m > 4.0 / 3.0 * bit)) {
+    if (bit > 0 &&
+        (d.measured_length_m < 2.0 / 3.0 * bit || d.measured_length_m > 4.0 / 3.0 * bit)) {
       d.checks_passed = false;
       d.check_reason = "the two points are " + Fixed(d.measured_length_m * 1000, 1) +
                        " mm apart, not within 2/3..4/3 of the " + Fixed(bit * 1000, 1) + " mm bit";
@@ -377,7 +393,8 @@ Detection DetectFrame(const dataset::StereoSource& source,
       for (int step = 2; step <= 8; ++step) {
         for (int k = -2; k <= 2; ++k) {
           const Eigen::Vector2d q = tip_roi - axis->direction * step + n * k;
-          const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
+          const int x = static_cast<int>(std::lround(q.x())),
+                    y = static_cast<int>(std::lround(q.y()));
           if (x < 0 || y < 0 || x >= disparity.cols || y >= disparity.rows) continue;
           const float dd = disparity(y, x);
           if (std::isnan(dd)) continue;
@@ -398,16 +415,19 @@ Detection DetectFrame(const dataset::StereoSource& source,
     if (right_axis) {
       d.has_right = true;
       const Eigen::Vector2d tip_r = rs.right.Project(p_tip - Eigen::Vector3d(rs.baseline_m, 0, 0));
-      const Eigen::Vector2d second_r = rs.right.Project(p_second - Eigen::Vector3d(rs.baseline_m, 0, 0));
+      const Eigen::Vector2d second_r =
+          rs.right.Project(p_second - Eigen::Vector3d(rs.baseline_m, 0, 0));
       d.tip_px_right = rs.RawRightPoint(right_axis->tip_px).value_or(right_axis->tip_px);
       d.second_px_right = rs.RawRightPoint(second_r).value_or(second_r);
       if (d.checks_passed) {
         const double off = (tip_r - right_axis->tip_px).norm();
         const Eigen::Vector2d dir = (second_r - tip_r).normalized();
-        const double angle = std::acos(std::clamp(dir.dot(right_axis->direction), -1.0, 1.0)) * 180.0 / M_PI;
+        const double angle =
+            std::acos(std::clamp(dir.dot(right_axis->direction), -1.0, 1.0)) * 180.0 / M_PI;
         if (off > o.reprojection_tolerance_px) {
           d.checks_passed = false;
-          d.check_reason = "the tip reprojects " + Fixed(off, 1) + " px from the tip found in the right image";
+          d.check_reason =
+              "the tip reprojects " + Fixed(off, 1) + " px from the tip found in the right image";
         } else if (angle > o.axis_tolerance_deg) {
           d.checks_passed = false;
           d.check_reason = "the axis reprojects " + Fixed(angle, 1) +
@@ -469,10 +489,14 @@ Detection DetectFrame(const dataset::StereoSource& source,
 
 const char* StatusName(Status status) {
   switch (status) {
-    case Status::kFound: return "found";
-    case Status::kNotFound: return "not found";
-    case Status::kRejected: return "rejected";
-    case Status::kFailed: return "failed";
+    case Status::kFound:
+      return "found";
+    case Status::kNotFound:
+      return "not found";
+    case Status::kRejected:
+      return "rejected";
+    case Status::kFailed:
+      return "failed";
   }
   return "failed";
 }
@@ -481,9 +505,11 @@ std::string DetectorOptions::Problem() const {
   if (disparity.block_size < 3 || disparity.block_size > 11 || disparity.block_size % 2 == 0)
     return "--sgbm-block-size: an odd number in 3..11";
   if (disparity.downsample != 1 && disparity.downsample != 2) return "--sgbm-downsample: 1 or 2";
-  if (!(disparity.p1_per_channel_px > 0 && disparity.p2_per_channel_px > disparity.p1_per_channel_px))
+  if (!(disparity.p1_per_channel_px > 0 &&
+        disparity.p2_per_channel_px > disparity.p1_per_channel_px))
     return "--sgbm-p2: must be greater than --sgbm-p1 (> 0)";
-  if (!(window_bit_lengths > 0.5 && window_bit_lengths < 20)) return "--window-bit-lengths: in (0.5, 20)";
+  if (!(window_bit_lengths > 0.5 && window_bit_lengths < 20))
+    return "--window-bit-lengths: in (0.5, 20)";
   if (!(hand_reach_m > 0)) return "--hand-reach-m: must be > 0";
   if (!(depth_margin_m > 0 && depth_margin_m < 2)) return "--depth-margin-m: in (0, 2)";
   if (!(depth_jump_px > 0)) return "--depth-jump-px: must be > 0";
@@ -502,7 +528,8 @@ std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const Detector
   std::vector<const dataset::Frame*> frames;
   for (const dataset::Frame& frame : dataset.frames()) {
     if (dataset.manifest().SensorOf(frame).type != dataset::SensorType::kStereo) continue;
-    if (!sources.count(frame.sensor)) sources.emplace(frame.sensor, dataset::StereoSource(dataset, frame.sensor));
+    if (!sources.count(frame.sensor))
+      sources.emplace(frame.sensor, dataset::StereoSource(dataset, frame.sensor));
     frames.push_back(&frame);
   }
   if (!overlays_dir.empty()) fs::create_directories(overlays_dir);
@@ -513,7 +540,8 @@ std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const Detector
       out[i] = DetectFrame(sources.at(frames[i]->sensor), *frames[i], options, overlays_dir);
     }
   };
-  const int n = std::min<int>(options.threads, static_cast<int>(std::max<std::size_t>(1, frames.size())));
+  const int n =
+      std::min<int>(options.threads, static_cast<int>(std::max<std::size_t>(1, frames.size())));
   if (n <= 1) {
     work();
   } else {

@@ -17,15 +17,15 @@ namespace toolframe::stereo_tip {
 // Semi-global matching (cv::StereoSGBM), defaults chosen by measurement (docs/stereo-tip.md: the
 // synthetic tuning sets and the Middlebury pairs agree on block 3 / P2 12).
 struct DisparityOptions {
-  int block_size = 3;            // odd, 3..11
-  int p1_per_channel_px = 8;     // P1 = this * block_size^2
-  int p2_per_channel_px = 12;    // P2 = this * block_size^2 (OpenCV's example uses 32)
-  int uniqueness_ratio = 10;     // percent
-  int speckle_window = 100;      // px; 0 disables speckle filtering
-  int speckle_range = 2;         // disparity levels (x16 internally)
-  int disp12_max_diff = 1;       // left-right consistency, px; < 0 disables
-  bool three_way = true;         // MODE_SGBM_3WAY (faster) instead of MODE_SGBM (5 directions)
-  int downsample = 1;            // 1, or 2: half resolution (faster, loses thin bits)
+  int block_size = 3;          // odd, 3..11
+  int p1_per_channel_px = 8;   // P1 = this * block_size^2
+  int p2_per_channel_px = 12;  // P2 = this * block_size^2 (OpenCV's example uses 32)
+  int uniqueness_ratio = 10;   // percent
+  int speckle_window = 100;    // px; 0 disables speckle filtering
+  int speckle_range = 2;       // disparity levels (x16 internally)
+  int disp12_max_diff = 1;     // left-right consistency, px; < 0 disables
+  bool three_way = true;       // MODE_SGBM_3WAY (faster) instead of MODE_SGBM (5 directions)
+  int downsample = 1;          // 1, or 2: half resolution (faster, loses thin bits)
 };
 
 struct DetectorOptions {
@@ -87,7 +87,8 @@ struct DetectorOptions {
 struct StageTimesMs {
   // levelset: the left contour (0 without --levelset); right: carrying the contour to the right
   // image and finding the tip and axis there (sanity check ii).
-  double load = 0, disparity = 0, segmentation = 0, levelset = 0, right = 0, geometry = 0, total = 0;
+  double load = 0, disparity = 0, segmentation = 0, levelset = 0, right = 0, geometry = 0,
+         total = 0;
 };
 
 enum class Status { kFound, kNotFound, kRejected, kFailed };
@@ -98,15 +99,15 @@ const char* StatusName(Status status);  // "found", "not found", "rejected", "fa
 struct Detection {
   std::string frame_id, grasp;
   Status status = Status::kFailed;
-  std::string reason;  // why not found / rejected / failed; empty when found
-  bool has_geometry = false;      // tip, axis and aspect ratio were computed
+  std::string reason;         // why not found / rejected / failed; empty when found
+  bool has_geometry = false;  // tip, axis and aspect ratio were computed
   Eigen::Vector2d tip_px_left = Eigen::Vector2d::Zero(), second_px_left = Eigen::Vector2d::Zero();
-  bool has_right = false;         // tip and axis found in the right image
+  bool has_right = false;  // tip and axis found in the right image
   Eigen::Vector2d tip_px_right = Eigen::Vector2d::Zero(), second_px_right = Eigen::Vector2d::Zero();
   double aspect_ratio = 0.0;
   bool has_3d = false;
-  bool checks_passed = false;     // the sanity checks (independent of the aspect threshold)
-  std::string check_reason;       // the first failed check
+  bool checks_passed = false;  // the sanity checks (independent of the aspect threshold)
+  std::string check_reason;    // the first failed check
   Eigen::Vector3d tip_in_camera = Eigen::Vector3d::Zero();
   Eigen::Vector3d axis_in_camera = Eigen::Vector3d::UnitZ();  // unit, out of the tip
   double measured_length_m = 0.0;  // between the tip and the second point

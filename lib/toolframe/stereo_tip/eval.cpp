@@ -11,20 +11,28 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 nlohmann::ordered_json StatsJson(const ErrorStats& s) {
-  return {{"n", s.n}, {"mean", s.mean}, {"median", s.median}, {"std", s.std}, {"p95", s.p95}, {"max", s.max}};
+  return {{"n", s.n},     {"mean", s.mean}, {"median", s.median},
+          {"std", s.std}, {"p95", s.p95},   {"max", s.max}};
 }
 
 }  // namespace
 
 const char* OutcomeName(Outcome outcome) {
   switch (outcome) {
-    case Outcome::kSuccess: return "success";
-    case Outcome::kNotFound: return "not found";
-    case Outcome::kWrongPosition: return "wrong position";
-    case Outcome::kWrongOrientation: return "wrong orientation";
-    case Outcome::kFalsePositive: return "false positive";
-    case Outcome::kTrueNegative: return "true negative";
-    case Outcome::kHiddenTipFound: return "hidden tip found";
+    case Outcome::kSuccess:
+      return "success";
+    case Outcome::kNotFound:
+      return "not found";
+    case Outcome::kWrongPosition:
+      return "wrong position";
+    case Outcome::kWrongOrientation:
+      return "wrong orientation";
+    case Outcome::kFalsePositive:
+      return "false positive";
+    case Outcome::kTrueNegative:
+      return "true negative";
+    case Outcome::kHiddenTipFound:
+      return "hidden tip found";
   }
   return "not found";
 }
@@ -94,7 +102,8 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& d
           tip_ok.push_back(e.tip_error_m * 1000);
           axis_ok.push_back(e.axis_error_deg);
         }
-        if (const std::optional<Rigid3> truth_tip = truth.HandFromTip(d.grasp); truth_tip && d.hand_from_tip) {
+        if (const std::optional<Rigid3> truth_tip = truth.HandFromTip(d.grasp);
+            truth_tip && d.hand_from_tip) {
           e.tip_error_in_hand = d.hand_from_tip->translation - truth_tip->translation;
           bias += e.tip_error_in_hand * 1000;
         }
@@ -103,9 +112,11 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& d
     ++report.counts[OutcomeName(e.outcome)];
     report.frames.push_back(e);
   }
-  report.success_rate = report.visible ? static_cast<double>(report.counts["success"]) / report.visible : 0.0;
+  report.success_rate =
+      report.visible ? static_cast<double>(report.counts["success"]) / report.visible : 0.0;
   report.false_positive_rate =
-      report.not_visible ? static_cast<double>(report.counts["false positive"]) / report.not_visible : 0.0;
+      report.not_visible ? static_cast<double>(report.counts["false positive"]) / report.not_visible
+                         : 0.0;
   report.tip_error_mm = Stats(tip_all);
   report.axis_error_deg = Stats(axis_all);
   report.tip_error_mm_success = Stats(tip_ok);
@@ -119,7 +130,8 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& d
     if (fused && truth_tip) {
       g.usable = true;
       g.tip_error_m = (fused->translation - truth_tip->translation).norm();
-      g.axis_error_deg = AngleDeg(fused->RotationMatrix().col(2), truth_tip->RotationMatrix().col(2));
+      g.axis_error_deg =
+          AngleDeg(fused->RotationMatrix().col(2), truth_tip->RotationMatrix().col(2));
       grasp_tip.push_back(g.tip_error_m * 1000);
       grasp_axis.push_back(g.axis_error_deg);
     }
@@ -132,7 +144,8 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& d
 
 nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& options) {
   nlohmann::ordered_json j;
-  j["tolerances"] = {{"position_m", options.position_tolerance_m}, {"axis_deg", options.axis_tolerance_deg}};
+  j["tolerances"] = {{"position_m", options.position_tolerance_m},
+                     {"axis_deg", options.axis_tolerance_deg}};
   if (options.aspect_threshold) j["aspect_threshold"] = *options.aspect_threshold;
   j["frames_visible"] = r.visible;
   j["frames_not_visible"] = r.not_visible;
@@ -143,7 +156,8 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& opti
   j["axis_error_deg"] = StatsJson(r.axis_error_deg);
   j["tip_error_mm_successes"] = StatsJson(r.tip_error_mm_success);
   j["axis_error_deg_successes"] = StatsJson(r.axis_error_deg_success);
-  j["tip_bias_in_hand_mm"] = {r.tip_bias_in_hand_mm.x(), r.tip_bias_in_hand_mm.y(), r.tip_bias_in_hand_mm.z()};
+  j["tip_bias_in_hand_mm"] = {r.tip_bias_in_hand_mm.x(), r.tip_bias_in_hand_mm.y(),
+                              r.tip_bias_in_hand_mm.z()};
   if (!r.grasps.empty()) {
     j["fused_tip_error_mm"] = StatsJson(r.grasp_tip_error_mm);
     j["fused_axis_error_deg"] = StatsJson(r.grasp_axis_error_deg);
@@ -160,7 +174,8 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& opti
   }
   nlohmann::ordered_json frames = nlohmann::ordered_json::array();
   for (const FrameEval& e : r.frames) {
-    nlohmann::ordered_json row = {{"frame", e.frame_id}, {"grasp", e.grasp}, {"outcome", OutcomeName(e.outcome)}};
+    nlohmann::ordered_json row = {
+        {"frame", e.frame_id}, {"grasp", e.grasp}, {"outcome", OutcomeName(e.outcome)}};
     if (e.found && e.visible) {
       row["tip_error_mm"] = e.tip_error_m * 1000;
       row["axis_error_deg"] = e.axis_error_deg;

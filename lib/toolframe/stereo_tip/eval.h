@@ -15,8 +15,9 @@
 namespace toolframe::stereo_tip {
 
 struct EvalOptions {
-  double position_tolerance_m = 0.01;  // a found tip farther than this from the truth: wrong position
-  double axis_tolerance_deg = 10.0;    // an axis farther than this: wrong orientation
+  double position_tolerance_m =
+      0.01;                          // a found tip farther than this from the truth: wrong position
+  double axis_tolerance_deg = 10.0;  // an axis farther than this: wrong orientation
   // Re-decide "found" at this aspect threshold (has 3D, checks passed, aspect >= it); nullopt:
   // the detector's own status.
   std::optional<double> aspect_threshold;
@@ -27,7 +28,12 @@ struct EvalOptions {
 // within the position tolerance of the real tip: the bit was detected, so it is no false
 // positive, but it is not counted as a success either.
 enum class Outcome {
-  kSuccess, kNotFound, kWrongPosition, kWrongOrientation, kFalsePositive, kTrueNegative,
+  kSuccess,
+  kNotFound,
+  kWrongPosition,
+  kWrongOrientation,
+  kFalsePositive,
+  kTrueNegative,
   kHiddenTipFound
 };
 const char* OutcomeName(Outcome outcome);  // "success", "not found", ...
@@ -36,7 +42,7 @@ struct FrameEval {
   std::string frame_id, grasp;
   Outcome outcome = Outcome::kNotFound;
   bool visible = false, found = false;
-  double tip_error_m = 0.0, axis_error_deg = 0.0;  // when found and visible
+  double tip_error_m = 0.0, axis_error_deg = 0.0;               // when found and visible
   Eigen::Vector3d tip_error_in_hand = Eigen::Vector3d::Zero();  // found - truth, hand frame
 };
 
@@ -56,19 +62,20 @@ struct EvalReport {
   std::vector<FrameEval> frames;
   std::map<std::string, int> counts;  // by OutcomeName
   int visible = 0, not_visible = 0;
-  double success_rate = 0.0;           // success / visible
-  double false_positive_rate = 0.0;    // false positives / not visible (0 when none)
+  double success_rate = 0.0;                // success / visible
+  double false_positive_rate = 0.0;         // false positives / not visible (0 when none)
   ErrorStats tip_error_mm, axis_error_deg;  // over found frames with a visible tip (all of them)
-  ErrorStats tip_error_mm_success, axis_error_deg_success;  // over successes only
+  ErrorStats tip_error_mm_success, axis_error_deg_success;        // over successes only
   Eigen::Vector3d tip_bias_in_hand_mm = Eigen::Vector3d::Zero();  // mean error per hand axis
-  std::vector<GraspEval> grasps;       // when a tool file was given
+  std::vector<GraspEval> grasps;                                  // when a tool file was given
   ErrorStats grasp_tip_error_mm, grasp_axis_error_deg;
 };
 
 // Frames without a truth record are skipped. `tools` (optional): the tool file's tools, one per
 // grasp, compared with truth's hand_from_tip (position and z axis; the roll is not measured).
 EvalReport Evaluate(const dataset::Truth& truth, const std::vector<Detection>& detections,
-                    const EvalOptions& options, const std::vector<std::pair<std::string, std::optional<Rigid3>>>& tools = {});
+                    const EvalOptions& options,
+                    const std::vector<std::pair<std::string, std::optional<Rigid3>>>& tools = {});
 
 nlohmann::ordered_json ReportToJson(const EvalReport& report, const EvalOptions& options);
 

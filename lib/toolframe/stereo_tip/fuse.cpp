@@ -49,7 +49,8 @@ std::optional<FusedTip> FuseViews(const std::vector<Rigid3>& views, const FuseOp
     for (std::size_t i = 0; i < n; ++i)
       if (out.inlier[i]) a.push_back(Angle(z[i], mean_z));
     const double axis_limit = std::max(options.min_axis_threshold_rad, 3.0 * 1.4826 * Median(a));
-    for (std::size_t i = 0; i < n; ++i) out.inlier[i] = out.inlier[i] && Angle(z[i], mean_z) <= axis_limit;
+    for (std::size_t i = 0; i < n; ++i)
+      out.inlier[i] = out.inlier[i] && Angle(z[i], mean_z) <= axis_limit;
   }
   Eigen::Vector3d mean_p = Eigen::Vector3d::Zero(), mean_z = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {

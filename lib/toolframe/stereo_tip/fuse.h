@@ -22,8 +22,8 @@ struct FusedTip {
 };
 
 struct FuseOptions {
-  double min_position_threshold_m = 0.002;   // inliers within max(3 MAD-sigma, this) of the median
-  double min_axis_threshold_rad = 0.035;     // and within max(3 MAD-sigma, this) of the mean axis
+  double min_position_threshold_m = 0.002;  // inliers within max(3 MAD-sigma, this) of the median
+  double min_axis_threshold_rad = 0.035;    // and within max(3 MAD-sigma, this) of the mean axis
 };
 
 // nullopt for no views. One view: that view (no covariance).

@@ -23,8 +23,8 @@ Status ParseStatus(const std::string& s, const std::string& file, std::size_t li
 }
 
 template <int N>
-Eigen::Matrix<double, N, 1> ReadVec(const nlohmann::json& j, const char* key, const std::string& file,
-                                    std::size_t line) {
+Eigen::Matrix<double, N, 1> ReadVec(const nlohmann::json& j, const char* key,
+                                    const std::string& file, std::size_t line) {
   const std::string where = "line " + std::to_string(line) + ": /" + key;
   if (!j.contains(key) || !j.at(key).is_array() || j.at(key).size() != N)
     throw InputError(file, where, "expected an array of " + std::to_string(N) + " numbers");
@@ -71,9 +71,13 @@ nlohmann::ordered_json DetectionToJson(const Detection& d) {
       for (int c = 0; c < 4; ++c) rows.push_back(m(r, c));
     j["hand_from_tip"] = rows;
   }
-  j["times_ms"] = {{"load", d.times.load},         {"disparity", d.times.disparity},
-                   {"segmentation", d.times.segmentation}, {"levelset", d.times.levelset}, {"right", d.times.right},
-                   {"geometry", d.times.geometry}, {"total", d.times.total}};
+  j["times_ms"] = {{"load", d.times.load},
+                   {"disparity", d.times.disparity},
+                   {"segmentation", d.times.segmentation},
+                   {"levelset", d.times.levelset},
+                   {"right", d.times.right},
+                   {"geometry", d.times.geometry},
+                   {"total", d.times.total}};
   return j;
 }
 
@@ -133,7 +137,8 @@ std::vector<Detection> ReadDetections(const std::filesystem::path& path) {
     try {
       j = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(path.string(), "line " + std::to_string(line), std::string("not JSON: ") + e.what());
+      throw InputError(path.string(), "line " + std::to_string(line),
+                       std::string("not JSON: ") + e.what());
     }
     out.push_back(DetectionFromJson(j, path.string(), line));
   }

@@ -15,7 +15,8 @@ inline constexpr const char* kDetectionsFormat = "toolframe.stereo-tip-detection
 
 nlohmann::ordered_json DetectionToJson(const Detection& detection);
 // Throws InputError(file, "line N: pointer", reason) for a malformed record.
-Detection DetectionFromJson(const nlohmann::json& record, const std::string& file, std::size_t line);
+Detection DetectionFromJson(const nlohmann::json& record, const std::string& file,
+                            std::size_t line);
 
 // Writes one line per detection, atomically (temporary file, then rename).
 void WriteDetections(const std::filesystem::path& path, const std::vector<Detection>& detections);

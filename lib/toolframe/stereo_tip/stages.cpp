@@ -1,11 +1,11 @@
 #include "toolframe/stereo_tip/stages.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <Eigen/Cholesky>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -63,8 +63,8 @@ cv::Mat1f ComputeDisparity(const cv::Mat1b& left, const cv::Mat1b& right, const 
   cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(
       lo_d, num, b, options.p1_per_channel_px * b * b, options.p2_per_channel_px * b * b,
       options.disp12_max_diff, 0, options.uniqueness_ratio, options.speckle_window,
-      options.speckle_range, options.three_way ? cv::StereoSGBM::MODE_SGBM_3WAY
-                                               : cv::StereoSGBM::MODE_SGBM);
+      options.speckle_range,
+      options.three_way ? cv::StereoSGBM::MODE_SGBM_3WAY : cv::StereoSGBM::MODE_SGBM);
   cv::Mat raw;  // CV_16S, disparity x 16
   sgbm->compute(l, r, raw);
   const int invalid = (lo_d - 1) * 16;
@@ -118,7 +118,8 @@ cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int gap_px,
         if (xx < 0 || xx >= w || yy >= h) continue;
         const float e = disparity(yy, xx);
         // The allowed step grows with the distance: a sloped surface changes by more over more.
-        if (!std::isnan(e) && std::abs(e - d) <= jump * std::max(1.0f, std::hypot(float(o.x), float(o.y)) / 2.0f))
+        if (!std::isnan(e) &&
+            std::abs(e - d) <= jump * std::max(1.0f, std::hypot(float(o.x), float(o.y)) / 2.0f))
           unite(y * w + x, yy * w + xx);
       }
     }
@@ -178,8 +179,9 @@ cv::Mat1b PickToolRegion(const cv::Mat1i& labels, int count, const cv::Mat1f& di
     const double hand_distance = p05(to_hand[k]);
     const double target_distance = p05(to_target[k]);
     if (std::getenv("TOOLFRAME_DEBUG_REGIONS")) {
-      std::fprintf(stderr, "region %d: %zu px, %d near target, hand p05 %.3f m, target p05 %.3f m\n",
-                   l, to_hand[k].size(), near_target[k], hand_distance, target_distance);
+      std::fprintf(stderr,
+                   "region %d: %zu px, %d near target, hand p05 %.3f m, target p05 %.3f m\n", l,
+                   to_hand[k].size(), near_target[k], hand_distance, target_distance);
     }
     // Of the regions reaching the hand, the one best bridging hand and target (the least sum of
     // the two distances): the tool runs from the hand to its tip next to the target, while the
@@ -265,8 +267,10 @@ SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, doubl
     const Eigen::Vector2d c = axis.tip_px + axis.direction * t;
     // The mask's cross-section through the axis point, both sides.
     double lo = 0.0, hi = 0.0;
-    while (lo > -400 && Inside(mask, c.x() + n.x() * (lo - 0.5), c.y() + n.y() * (lo - 0.5))) lo -= 0.5;
-    while (hi < 400 && Inside(mask, c.x() + n.x() * (hi + 0.5), c.y() + n.y() * (hi + 0.5))) hi += 0.5;
+    while (lo > -400 && Inside(mask, c.x() + n.x() * (lo - 0.5), c.y() + n.y() * (lo - 0.5)))
+      lo -= 0.5;
+    while (hi < 400 && Inside(mask, c.x() + n.x() * (hi + 0.5), c.y() + n.y() * (hi + 0.5)))
+      hi += 0.5;
     width = std::max(width, hi - lo + 1.0);
     const double aspect = t / width;
     if (t >= min_distance_px && aspect > best.aspect_ratio) {
@@ -311,7 +315,8 @@ std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, co
     if (round == 2) break;
     std::vector<double> residuals;
     for (std::size_t i = 0; i < samples.size(); ++i)
-      if (keep[i]) residuals.push_back(std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()));
+      if (keep[i])
+        residuals.push_back(std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()));
     const double mad = std::max(0.1, Median(residuals));
     for (std::size_t i = 0; i < samples.size(); ++i)
       keep[i] = std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()) <= 3.0 * 1.4826 * mad;

@@ -14,7 +14,6 @@
 
 namespace toolframe::stereo_tip {
 
-
 // Disparity (px, full resolution) over `roi` of the rectified left image, NaN where SGBM gives
 // none; the search spans [min_disparity_px, max_disparity_px]. The right image is read from
 // roi.x - max_disparity_px on, so pixels at the ROI's left edge still have their match.
@@ -62,9 +61,9 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
 
 struct SecondPoint {
   Eigen::Vector2d px = Eigen::Vector2d::Zero();
-  double distance_px = 0.0;  // from the tip along the axis
-  double width_px = 0.0;     // the tight rectangle's width up to there
-  double aspect_ratio = 0.0; // distance / width
+  double distance_px = 0.0;   // from the tip along the axis
+  double width_px = 0.0;      // the tight rectangle's width up to there
+  double aspect_ratio = 0.0;  // distance / width
 };
 // The tight rectangle between the tip and a candidate location along the axis encloses the
 // mask's cross-sections up to there; the location maximising length / width is where the bit

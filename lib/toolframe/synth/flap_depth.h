@@ -27,7 +27,7 @@ struct FlapDepthOptions {
   bool noise = true;                 // the RGB-D noise model; false: exact depth
   bool write_pcd = false;            // also an organized cloud (binary PCD) per frame
   std::string image_format = "png";  // colour images: "png" or "jpg" (depth is always PNG)
-  int jpeg_quality = 95;              // with image_format "jpg", 1..100
+  int jpeg_quality = 95;             // with image_format "jpg", 1..100
   std::filesystem::path assets_dir;
 
   std::string Problem() const;  // "--flag: reason", or ""

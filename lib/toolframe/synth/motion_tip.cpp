@@ -29,7 +29,8 @@ using render::TriangleMesh;
 std::string MotionTipOptions::Problem() const {
   if (count < 0 || count > 10000) return "--count: must be in 0..10000";
   if (demonstrations < 0 || demonstrations > 10000) return "--demonstrations: must be in 0..10000";
-  if (count + demonstrations < 1) return "--count: need at least one sequence (or --demonstrations)";
+  if (count + demonstrations < 1)
+    return "--count: need at least one sequence (or --demonstrations)";
   if (frames < 2 || frames > 100000) return "--frames: must be in 2..100000";
   if (!(fps > 0.0 && fps <= 1000.0)) return "--fps: must be in (0, 1000]";
   static const char* kTools[] = {"drill",     "screwdriver",      "file",
@@ -85,8 +86,8 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
   for (int sequence = 0; sequence < options.count + options.demonstrations; ++sequence) {
     Random random(master.Next());
     const bool demonstration = sequence >= options.count;
-    const std::string grasp_id = demonstration ? Id("d", sequence - options.count, 3)
-                                               : Id("s", sequence, 3);
+    const std::string grasp_id =
+        demonstration ? Id("d", sequence - options.count, 3) : Id("s", sequence, 3);
     const double grasp_angle = random.Uniform(-1.0, 1.0) * options.grasp_range_deg * kDeg;
     const Rigid3 hand_from_tool = HandFromTool(held, grasp_angle, Eigen::Vector3d::Zero());
     const Rigid3 hand_from_tip = hand_from_tool * held.tool_from_tip;
@@ -180,13 +181,12 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       Rigid3 world_from_hand(
           r0 * wrist, hand_centre + Eigen::Vector3d(0.01 * std::sin(2 * kPi * 0.3 * t), 0, 0));
       if (demonstration) {
-        const double turn =
-            (turn_deg + (wave_deg - turn_deg) * std::exp(-t / 0.7)) * kDeg *
-            std::sin(2 * kPi * 1.3 * t);
-        const Eigen::Vector3d tip_at = stroke_centre + stroke * std::sin(2 * kPi * stroke_hz * t) * u +
+        const double turn = (turn_deg + (wave_deg - turn_deg) * std::exp(-t / 0.7)) * kDeg *
+                            std::sin(2 * kPi * 1.3 * t);
+        const Eigen::Vector3d tip_at = stroke_centre +
+                                       stroke * std::sin(2 * kPi * stroke_hz * t) * u +
                                        lift * std::sin(2 * kPi * lift_hz * t + phase) * v;
-        const Rigid3 world_from_tip(Aa(turn, normal) * r0 * hand_from_tip.RotationMatrix(),
-                                    tip_at);
+        const Rigid3 world_from_tip(Aa(turn, normal) * r0 * hand_from_tip.RotationMatrix(), tip_at);
         world_from_hand = world_from_tip * hand_from_tip.Inverse();
       }
       Rigid3 camera_from_world = Rigid3::Identity();
@@ -204,7 +204,8 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
         item.camera_from_object = camera_from_world * item.camera_from_object;
       items.push_back({body, camera_from_hand * hand_from_tool, tool_material, kLabelToolBody});
       items.push_back({tip_part, camera_from_hand * hand_from_tool, metal, kLabelTip});
-      items.push_back({demonstration ? human_hand : hand, camera_from_hand, Material{}, kLabelHand});
+      items.push_back(
+          {demonstration ? human_hand : hand, camera_from_hand, Material{}, kLabelHand});
       render::RenderedView view = renderer.Render(k, items, lighting);
       const Rigid3 camera_from_tip = camera_from_hand * hand_from_tip;
       const Eigen::Vector3d tip = camera_from_tip.translation;

@@ -12,7 +12,7 @@
 namespace toolframe::synth {
 
 struct MotionTipOptions {
-  int count = 1;           // robot sequences: one grasp each (0 allowed with demonstrations)
+  int count = 1;  // robot sequences: one grasp each (0 allowed with demonstrations)
   // Human demonstration sequences after the robot's (paper 2, sec. IV): a human hand moves the
   // tool in a task plane (brushing strokes, after a first second of waving it to draw attention);
   // frames marked "demonstration": true, with no hand pose; truth gives the tip per frame.
@@ -35,7 +35,7 @@ struct MotionTipOptions {
   // around the hand" is the equivalent view of the same estimation problem).
   double camera_orbit_deg = 0.0;
   std::string image_format = "png";
-  int jpeg_quality = 95;              // with image_format "jpg", 1..100
+  int jpeg_quality = 95;  // with image_format "jpg", 1..100
   int clutter_min = 2;
   int clutter_max = 6;
   std::filesystem::path assets_dir;  // as StereoTipOptions::assets_dir

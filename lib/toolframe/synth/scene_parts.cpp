@@ -79,15 +79,15 @@ TriangleMesh HumanHand() {
   render::Paint(&m, {0.80f, 0.60f, 0.48f});
   for (int i = 0; i < 3; ++i) {
     const double x = -0.028 + 0.028 * i;
-    TriangleMesh finger = render::Transformed(render::MakeCylinder(0.009, 0.075, 16),
-                                              Translation({x, 0.036, 0.045}));
+    TriangleMesh finger =
+        render::Transformed(render::MakeCylinder(0.009, 0.075, 16), Translation({x, 0.036, 0.045}));
     render::Append(&finger, render::Transformed(render::MakeBox({0.018, 0.03, 0.018}),
                                                 Translation({x, 0.018, 0.085})));
     render::Paint(&finger, {0.78f, 0.57f, 0.45f});
     render::Append(&m, finger);
   }
-  TriangleMesh thumb = render::Transformed(render::MakeCylinder(0.011, 0.06, 16),
-                                           Translation({0.0, -0.036, 0.04}));
+  TriangleMesh thumb =
+      render::Transformed(render::MakeCylinder(0.011, 0.06, 16), Translation({0.0, -0.036, 0.04}));
   render::Paint(&thumb, {0.80f, 0.60f, 0.48f});
   render::Append(&m, thumb);
   TriangleMesh forearm =
@@ -174,8 +174,9 @@ void WriteImage(const fs::path& path, const std::vector<std::uint8_t>& rgb, int 
   cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
   std::vector<std::uint8_t> bytes;
   const bool jpeg = path.extension() == ".jpg";
-  cv::imencode(jpeg ? ".jpg" : ".png", bgr, bytes,
-               jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, jpeg_quality} : std::vector<int>{});
+  cv::imencode(
+      jpeg ? ".jpg" : ".png", bgr, bytes,
+      jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, jpeg_quality} : std::vector<int>{});
   WriteFileAtomic(path,
                   std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }

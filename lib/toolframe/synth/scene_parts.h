@@ -107,7 +107,7 @@ render::Material RandomMaterial(Random& random, double lo, double hi, double max
 // The background photos as textured walls: real depth behind the scene (so the photo has
 // disparity and parallax, and moves when the camera moves), lit like the rest of the scene.
 struct Backdrops {
-  std::vector<int> meshes;        // one quad per photo, kBackdropWidthM wide, the photo's aspect
+  std::vector<int> meshes;  // one quad per photo, kBackdropWidthM wide, the photo's aspect
   std::vector<double> height_m;
 };
 inline constexpr double kBackdropWidthM = 3.0;

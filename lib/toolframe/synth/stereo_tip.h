@@ -39,7 +39,7 @@ struct StereoTipOptions {
   Eigen::Vector3d axis_in_mesh = Eigen::Vector3d::UnitX();
   // Image files: "png" (lossless) or "jpg" (quality 95; a tenth of the size with sensor noise).
   std::string image_format = "png";
-  int jpeg_quality = 95;              // with image_format "jpg", 1..100
+  int jpeg_quality = 95;  // with image_format "jpg", 1..100
   int clutter_min = 2;
   int clutter_max = 6;
   // Folder with utias-workshop-tools/ (clutter meshes) and opencv-images/ (background photos);
