@@ -317,8 +317,9 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
           for (int x = 0; x < contour.cols; ++x) {
             if (!contour(y, x)) continue;
             const float dd = std::isnan(disparity(y, x)) ? median : disparity(y, x);
-            const int xr = static_cast<int>(std::lround(roi.x + x - dd + rs.disparity_offset_px)) -
-                           right_roi.x;
+            // u_right = u_left - d (a measured disparity already includes the rectified
+            // cameras' principal-point offset).
+            const int xr = static_cast<int>(std::lround(roi.x + x - dd)) - right_roi.x;
             if (xr >= 0 && xr < carried.cols) carried(y, xr) = 255;
           }
         }
