@@ -27,6 +27,17 @@ from scipy import ndimage
 from skimage.segmentation import chan_vese
 
 
+def energy(g01, mask, mu):
+    """Eq. A.1 for a sharp partition, in skimage's units (image scaled to [0, 1]): mu * length +
+    sum of squared deviations from each side's mean. Length: the count of 4-neighbour label changes."""
+    e = 0.0
+    for m in (mask, ~mask):
+        if m.any():
+            e += float(((g01[m] - g01[m].mean()) ** 2).sum())
+    length = float((mask[1:, :] != mask[:-1, :]).sum() + (mask[:, 1:] != mask[:, :-1]).sum())
+    return mu * length + e
+
+
 def iou(a, b):
     u = np.logical_or(a, b).sum()
     return 1.0 if u == 0 else float(np.logical_and(a, b).sum()) / u
@@ -73,12 +84,19 @@ def main():
             sk = chan_vese(g, mu=10.0 / span ** 2, lambda1=1, lambda2=1, tol=a.tol, max_num_iter=a.iterations, dt=0.5,
                            init_level_set=phi0)
             sk_ms = 1000 * (time.perf_counter() - t0)
-            rows.append({"frame": i, "pixels": int(g.size), "iou_initial": iou(init, truth), "iou_toolframe": iou(ours, truth),
+            g01 = (g - g.min()) / span
+            mu = 10.0 / span ** 2
+            rows.append({"energy_initial": energy(g01, init, mu), "energy_toolframe": energy(g01, ours, mu),
+                         "energy_skimage": energy(g01, sk, mu)})
+            rows[-1].update({"frame": i, "pixels": int(g.size), "iou_initial": iou(init, truth), "iou_toolframe": iou(ours, truth),
                          "iou_skimage": iou(sk, truth), "iou_between": iou(ours, sk), "ms_toolframe": ours_ms, "ms_skimage": sk_ms})
     med = lambda k: float(np.median([r[k] for r in rows]))
     print(f"{len(rows)} frames (windows of median {med('pixels'):.0f} px)")
-    for k in ("iou_initial", "iou_toolframe", "iou_skimage", "iou_between"):
+    for k in ("iou_initial", "iou_toolframe", "iou_skimage", "iou_between", "energy_initial",
+              "energy_toolframe", "energy_skimage"):
         print(f"  median {k}: {med(k):.3f}")
+    lower = sum(r["energy_toolframe"] < r["energy_skimage"] for r in rows)
+    print(f"  toolframe ends at the lower energy in {lower} of {len(rows)} windows")
     print(f"  median time: toolframe {med('ms_toolframe'):.1f} ms, skimage {med('ms_skimage'):.1f} ms, "
           f"ratio {med('ms_skimage') / med('ms_toolframe'):.1f}x (per-frame ratio median "
           f"{float(np.median([r['ms_skimage'] / r['ms_toolframe'] for r in rows])):.1f}x)")
