@@ -319,7 +319,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
             const float dd = std::isnan(disparity(y, x)) ? median : disparity(y, x);
             // u_right = u_left - d (a measured disparity already includes the rectified
             // cameras' principal-point offset).
-            const int xr = static_cast<int>(std::lround(roi.x + x - dd)) - right_roi.x;
+            const int xr =
+                static_cast<int>(std::lround(static_cast<double>(roi.x + x) - dd)) - right_roi.x;
             if (xr >= 0 && xr < carried.cols) carried(y, xr) = 255;
           }
         }
@@ -547,6 +548,7 @@ std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const Detector
     work();
   } else {
     std::vector<std::thread> pool;
+    pool.reserve(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) pool.emplace_back(work);
     for (std::thread& t : pool) t.join();
   }

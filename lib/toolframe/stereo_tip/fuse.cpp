@@ -34,10 +34,12 @@ std::optional<FusedTip> FuseViews(const std::vector<Rigid3>& views, const FuseOp
     Eigen::Vector3d median;
     for (int k = 0; k < 3; ++k) {
       std::vector<double> c;
+      c.reserve(n);
       for (const Eigen::Vector3d& q : p) c.push_back(q(k));
       median(k) = Median(c);
     }
     std::vector<double> r;
+    r.reserve(n);
     for (const Eigen::Vector3d& q : p) r.push_back((q - median).norm());
     const double limit = std::max(options.min_position_threshold_m, 3.0 * 1.4826 * Median(r));
     for (std::size_t i = 0; i < n; ++i) out.inlier[i] = r[i] <= limit;

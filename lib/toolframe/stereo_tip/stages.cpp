@@ -100,7 +100,8 @@ cv::Mat1i SegmentByDepth(const cv::Mat1f& disparity, double jump_px, int gap_px,
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       if (std::isnan(disparity(y, x))) continue;
-      parent[static_cast<std::size_t>(y * w + x)] = y * w + x;
+      const int i = y * w + x;  // < 2^31: the window is at most an image
+      parent[static_cast<std::size_t>(i)] = i;
     }
   }
   // Neighbours up to `gap_px` away are linked too (the forward half of the disc), so that a thin
