@@ -146,6 +146,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
       const Eigen::Vector3d z = fused->hand_from_tip.RotationMatrix().col(2);
       summary["axis_in_hand"] = {z.x(), z.y(), z.z()};
       summary["views_used"] = fused->used;
+      if (fused->used >= 2) summary["position_rms_mm"] = fused->position_rms_m * 1000;
     } else {
       frame.quality.usable = false;
       frame.quality.reason = "no accepted frame (" + std::to_string(not_found) + " not found, " +
@@ -204,7 +205,14 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
       if (g.contains("tip_in_hand_mm")) {
         out << "tip in hand (" << g["tip_in_hand_mm"][0].get<double>() << ", "
             << g["tip_in_hand_mm"][1].get<double>() << ", " << g["tip_in_hand_mm"][2].get<double>()
-            << ") mm from " << g["views_used"].get<int>() << " view(s)\n";
+            << ") mm, axis (" << std::setprecision(3) << g["axis_in_hand"][0].get<double>() << ", "
+            << g["axis_in_hand"][1].get<double>() << ", " << g["axis_in_hand"][2].get<double>()
+            << ") from " << g["views_used"].get<int>() << " view(s)";
+        if (g.contains("position_rms_mm")) {
+          out << std::setprecision(1) << ", spread " << g["position_rms_mm"].get<double>()
+              << " mm RMS";
+        }
+        out << std::setprecision(1) << "\n";
       } else {
         out << "not usable: " << g["reason"].get<std::string>() << "\n";
       }
