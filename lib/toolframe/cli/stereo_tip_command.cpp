@@ -10,6 +10,7 @@
 
 #include "toolframe/cli/app.h"
 #include "toolframe/core/error.h"
+#include "toolframe/core/numbers.h"
 #include "toolframe/dataset/dataset.h"
 #include "toolframe/stereo_tip/fuse.h"
 #include "toolframe/stereo_tip/records.h"
@@ -53,13 +54,6 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"reprojection_tolerance_px", o.reprojection_tolerance_px},
           {"axis_tolerance_deg", o.axis_tolerance_deg},
           {"occlusion_margin_m", o.occlusion_margin_m}};
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "toolframe/core/error.h"
+#include "toolframe/core/numbers.h"
 #include "toolframe/core/version.h"
 #include "toolframe/formats/formats.h"
 
@@ -22,16 +23,7 @@ char Lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' +
 
 }  // namespace
 
-std::string Fixed(double value, int decimals) {
-  std::array<char, 400> buffer{};  // any double in fixed notation with up to 60 decimals
-  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
-                                    std::chars_format::fixed, decimals);
-  std::string text(buffer.data(), result.ptr);
-  if (!text.empty() && text[0] == '-' && text.find_first_not_of("-0.") == std::string::npos) {
-    text.erase(0, 1);
-  }
-  return text;
-}
+std::string Fixed(double value, int decimals) { return FormatFixed(value, decimals); }
 
 std::string Shortest(double value) {
   std::array<char, 64> buffer{};

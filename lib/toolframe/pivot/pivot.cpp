@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "toolframe/core/numbers.h"
 #include "toolframe/core/rotation.h"
 
 namespace toolframe::pivot {
@@ -43,14 +44,9 @@ std::size_t UniformIndex(std::mt19937_64& rng, std::size_t n) {
   return static_cast<std::size_t>(x % bound);
 }
 
-std::string Fixed(double value, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
-
 std::string AxisText(const Eigen::Vector3d& axis) {
-  return "(" + Fixed(axis.x(), 2) + ", " + Fixed(axis.y(), 2) + ", " + Fixed(axis.z(), 2) + ")";
+  return "(" + FormatFixed(axis.x(), 2) + ", " + FormatFixed(axis.y(), 2) + ", " +
+         FormatFixed(axis.z(), 2) + ")";
 }
 
 // Least squares over `indices` after eliminating the pivot by centring:
@@ -152,14 +148,14 @@ int RequiredDraws(double inlier_fraction, double confidence, int max_draws) {
 void CheckSpread(const OrientationSpread& spread, const PivotOptions& options,
                  const std::string& what) {
   if (spread.spread_deg < options.min_orientation_spread_deg) {
-    std::string message = what + " span only " + Fixed(spread.spread_deg, 1) + " deg (< " +
-                          Fixed(options.min_orientation_spread_deg, 1) +
+    std::string message = what + " span only " + FormatFixed(spread.spread_deg, 1) + " deg (< " +
+                          FormatFixed(options.min_orientation_spread_deg, 1) +
                           " deg, spread of the least-tilted hand axis " +
                           AxisText(spread.least_tilted_axis_in_hand) + "): ";
     if (spread.max_angle_from_mean_deg >= options.min_orientation_spread_deg) {
       message +=
           "the poses turn mostly about that one axis (up to " +
-          Fixed(spread.max_angle_from_mean_deg, 1) +
+          FormatFixed(spread.max_angle_from_mean_deg, 1) +
           " deg), which leaves the tip along it unobservable: tilt that axis about the pivot";
     } else {
       message += "tilt the tool further about the pivot, in at least two directions";
@@ -178,8 +174,8 @@ void CheckSpread(const OrientationSpread& spread, const PivotOptions& options,
     number << std::setprecision(3) << spread.condition_number;
     throw PivotError(PivotFailure::kPoorlyConditioned,
                      "the system is poorly conditioned: condition number " + number.str() + " (> " +
-                         Fixed(options.max_condition_number, 0) + ", " + what + " span " +
-                         Fixed(spread.spread_deg, 2) +
+                         FormatFixed(options.max_condition_number, 0) + ", " + what + " span " +
+                         FormatFixed(spread.spread_deg, 2) +
                          " deg): tilt the tool further about the pivot");
   }
 }
@@ -450,7 +446,7 @@ PivotResult SolvePivot(const std::vector<Rigid3>& base_from_hand, const PivotOpt
     throw PivotError(PivotFailure::kTooFewInliers,
                      "only " + std::to_string(inliers.size()) + " of " +
                          std::to_string(fit.size()) + " poses agree within " +
-                         Fixed(threshold * 1e3, 3) + " mm (need at least " +
+                         FormatFixed(threshold * 1e3, 3) + " mm (need at least " +
                          std::to_string(needed) +
                          "): check that the tip stayed on the pivot and that all poses are of "
                          "one grasp");

@@ -15,6 +15,7 @@
 #include "toolframe/camera/stereo.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
+#include "toolframe/core/numbers.h"
 #include "toolframe/dataset/images.h"
 #include "toolframe/levelset/chan_vese.h"
 #include "toolframe/stereo_tip/stages.h"
@@ -27,14 +28,6 @@ using Clock = std::chrono::steady_clock;
 
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-std::string Fixed(double v, int decimals) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(decimals);
-  s << v;
-  return s.str();
 }
 
 cv::Mat1b Grey(const cv::Mat& image) {
@@ -108,15 +101,7 @@ cv::Mat1b Refine(const cv::Mat1b& grey, const cv::Mat1b& region, const DetectorO
   if (o.levelset_ring_px > 0) lo.domain = Dilate(initial, o.levelset_ring_px);
   cv::Mat1b disc;
   if (radius_px > 0) {
-    double best = std::numeric_limits<double>::infinity();
-    cv::Point end;
-    for (const cv::Point& p : BoundaryPixels(region)) {
-      const double d2 = std::pow(p.x - target_px.x(), 2) + std::pow(p.y - target_px.y(), 2);
-      if (d2 < best) {
-        best = d2;
-        end = p;
-      }
-    }
+    const cv::Point end = NearestPixel(BoundaryPixels(region), target_px);
     disc = cv::Mat1b(region.size(), uchar(0));
     cv::circle(disc, end, static_cast<int>(std::lround(radius_px)), 255, cv::FILLED);
     if (lo.domain.empty()) lo.domain = cv::Mat1b(region.size(), uchar(255));
@@ -166,7 +151,7 @@ void DrawOverlay(const cv::Mat& left, const cv::Rect& roi, const cv::Mat1b& cont
                cv::LINE_AA);
   }
   std::string text = d.frame_id + " " + StatusName(d.status);
-  if (d.has_geometry) text += "  aspect " + Fixed(d.aspect_ratio, 1);
+  if (d.has_geometry) text += "  aspect " + FormatFixed(d.aspect_ratio, 1);
   if (!d.reason.empty()) text += "  " + d.reason;
   cv::putText(canvas, text, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3,
               cv::LINE_AA);
@@ -206,7 +191,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     const Eigen::Vector3d hand = r1 * frame.camera_from_hand.translation;
     if (!(hand.z() > 0.05)) {
       throw Failure{Status::kFailed,
-                    "the hand pose is behind the camera (z = " + Fixed(hand.z(), 3) + " m)"};
+                    "the hand pose is behind the camera (z = " + FormatFixed(hand.z(), 3) + " m)"};
     }
     if (!frame.target_in_camera) {
       throw Failure{Status::kFailed,
@@ -382,8 +367,9 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     if (bit > 0 &&
         (d.measured_length_m < 2.0 / 3.0 * bit || d.measured_length_m > 4.0 / 3.0 * bit)) {
       d.checks_passed = false;
-      d.check_reason = "the two points are " + Fixed(d.measured_length_m * 1000, 1) +
-                       " mm apart, not within 2/3..4/3 of the " + Fixed(bit * 1000, 1) + " mm bit";
+      d.check_reason = "the two points are " + FormatFixed(d.measured_length_m * 1000, 1) +
+                       " mm apart, not within 2/3..4/3 of the " + FormatFixed(bit * 1000, 1) +
+                       " mm bit";
     }
     // (iii, toolframe's) The tip must not be an occlusion boundary: just beyond it along the
     // axis nothing may be nearer to the camera by more than occlusion_margin_m (a plate, the
@@ -406,7 +392,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       }
       if (p_tip.z() - nearest > o.occlusion_margin_m) {
         d.checks_passed = false;
-        d.check_reason = "the tip ends at something " + Fixed((p_tip.z() - nearest) * 1000, 0) +
+        d.check_reason = "the tip ends at something " +
+                         FormatFixed((p_tip.z() - nearest) * 1000, 0) +
                          " mm nearer to the camera: occluded";
       }
     }
@@ -428,11 +415,11 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
             std::acos(std::clamp(dir.dot(right_axis->direction), -1.0, 1.0)) * 180.0 / M_PI;
         if (off > o.reprojection_tolerance_px) {
           d.checks_passed = false;
-          d.check_reason =
-              "the tip reprojects " + Fixed(off, 1) + " px from the tip found in the right image";
+          d.check_reason = "the tip reprojects " + FormatFixed(off, 1) +
+                           " px from the tip found in the right image";
         } else if (angle > o.axis_tolerance_deg) {
           d.checks_passed = false;
-          d.check_reason = "the axis reprojects " + Fixed(angle, 1) +
+          d.check_reason = "the axis reprojects " + FormatFixed(angle, 1) +
                            " deg off the axis found in the right image";
         }
       }
@@ -453,8 +440,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
 
     if (d.aspect_ratio < o.aspect_threshold) {
       d.status = Status::kNotFound;
-      d.reason = "aspect ratio " + Fixed(d.aspect_ratio, 2) + " below the threshold " +
-                 Fixed(o.aspect_threshold, 2);
+      d.reason = "aspect ratio " + FormatFixed(d.aspect_ratio, 2) + " below the threshold " +
+                 FormatFixed(o.aspect_threshold, 2);
     } else if (!d.checks_passed) {
       d.status = Status::kRejected;
       d.reason = d.check_reason;

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "toolframe/core/numbers.h"
+
 namespace toolframe::stereo_tip {
 namespace {
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+  return AngleBetween(a, b) * 180.0 / M_PI;
 }
 
 nlohmann::ordered_json StatsJson(const ErrorStats& s) {

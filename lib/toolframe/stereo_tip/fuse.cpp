@@ -3,20 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "toolframe/core/numbers.h"
+
 namespace toolframe::stereo_tip {
-namespace {
-
-double Median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-double Angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b));
-}
-
-}  // namespace
 
 std::optional<FusedTip> FuseViews(const std::vector<Rigid3>& views, const FuseOptions& options) {
   if (views.empty()) return std::nullopt;
@@ -36,12 +25,12 @@ std::optional<FusedTip> FuseViews(const std::vector<Rigid3>& views, const FuseOp
       std::vector<double> c;
       c.reserve(n);
       for (const Eigen::Vector3d& q : p) c.push_back(q(k));
-      median(k) = Median(c);
+      median(k) = UpperMedian(c);
     }
     std::vector<double> r;
     r.reserve(n);
     for (const Eigen::Vector3d& q : p) r.push_back((q - median).norm());
-    const double limit = std::max(options.min_position_threshold_m, 3.0 * 1.4826 * Median(r));
+    const double limit = std::max(options.min_position_threshold_m, 3.0 * 1.4826 * UpperMedian(r));
     for (std::size_t i = 0; i < n; ++i) out.inlier[i] = r[i] <= limit;
     Eigen::Vector3d mean_z = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < n; ++i)
@@ -49,10 +38,11 @@ std::optional<FusedTip> FuseViews(const std::vector<Rigid3>& views, const FuseOp
     mean_z.normalize();
     std::vector<double> a;
     for (std::size_t i = 0; i < n; ++i)
-      if (out.inlier[i]) a.push_back(Angle(z[i], mean_z));
-    const double axis_limit = std::max(options.min_axis_threshold_rad, 3.0 * 1.4826 * Median(a));
+      if (out.inlier[i]) a.push_back(AngleBetween(z[i], mean_z));
+    const double axis_limit =
+        std::max(options.min_axis_threshold_rad, 3.0 * 1.4826 * UpperMedian(a));
     for (std::size_t i = 0; i < n; ++i)
-      out.inlier[i] = out.inlier[i] && Angle(z[i], mean_z) <= axis_limit;
+      out.inlier[i] = out.inlier[i] && AngleBetween(z[i], mean_z) <= axis_limit;
   }
   Eigen::Vector3d mean_p = Eigen::Vector3d::Zero(), mean_z = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
@@ -82,7 +72,7 @@ std::optional<FusedTip> FuseViews(const std::vector<Rigid3>& views, const FuseOp
     const Eigen::Vector3d dp = p[i] - mean_p;
     sp += dp.squaredNorm();
     cov_p += dp * dp.transpose();
-    sa += std::pow(Angle(z[i], mean_z), 2);
+    sa += std::pow(AngleBetween(z[i], mean_z), 2);
     // The axis's small rotation in the fused tip frame: z_i ~ z + ry x - rx y.
     const Eigen::Vector2d rxy(-z[i].dot(r.col(1)), z[i].dot(r.col(0)));
     cov_r += rxy * rxy.transpose();

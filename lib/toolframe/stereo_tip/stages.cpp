@@ -10,6 +10,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "toolframe/core/numbers.h"
+
 namespace toolframe::stereo_tip {
 namespace {
 
@@ -18,12 +20,6 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 bool Inside(const cv::Mat1b& mask, double x, double y) {
   const int ix = static_cast<int>(std::lround(x)), iy = static_cast<int>(std::lround(y));
   return ix >= 0 && iy >= 0 && ix < mask.cols && iy < mask.rows && mask(iy, ix) != 0;
-}
-
-double Median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 }  // namespace
@@ -217,6 +213,19 @@ std::vector<cv::Point> BoundaryPixels(const cv::Mat1b& mask) {
   return out;
 }
 
+cv::Point NearestPixel(const std::vector<cv::Point>& pixels, const Eigen::Vector2d& to_px) {
+  double best = std::numeric_limits<double>::infinity();
+  cv::Point nearest;
+  for (const cv::Point& p : pixels) {
+    const double d = (Eigen::Vector2d(p.x, p.y) - to_px).squaredNorm();
+    if (d < best) {
+      best = d;
+      nearest = p;
+    }
+  }
+  return nearest;
+}
+
 bool SegmentInside(const cv::Mat1b& mask, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   const double length = (b - a).norm();
   const int steps = std::max(1, static_cast<int>(std::ceil(length * 2.0)));
@@ -231,14 +240,8 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
   const std::vector<cv::Point> boundary = BoundaryPixels(mask);
   if (boundary.empty()) return std::nullopt;
   TipAndAxis out;
-  double best = std::numeric_limits<double>::infinity();
-  for (const cv::Point& p : boundary) {
-    const double d = (Eigen::Vector2d(p.x, p.y) - target_px).squaredNorm();
-    if (d < best) {
-      best = d;
-      out.tip_px = Eigen::Vector2d(p.x, p.y);
-    }
-  }
+  const cv::Point tip = NearestPixel(boundary, target_px);
+  out.tip_px = Eigen::Vector2d(tip.x, tip.y);
   // Longest inside line, longest candidates first (most boundary points are far shorter).
   std::vector<std::pair<double, Eigen::Vector2d>> candidates;
   candidates.reserve(boundary.size());
@@ -296,7 +299,7 @@ std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, co
       if (x < 0 || y < 0 || x >= disparity.cols || y >= disparity.rows || !mask(y, x)) continue;
       if (!std::isnan(disparity(y, x))) values.push_back(disparity(y, x));
     }
-    if (!values.empty()) samples.emplace_back(t, Median(values));
+    if (!values.empty()) samples.emplace_back(t, UpperMedian(values));
   }
   std::vector<bool> keep(samples.size(), true);
   Eigen::Vector2d line = Eigen::Vector2d::Zero();
@@ -318,7 +321,7 @@ std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, co
     for (std::size_t i = 0; i < samples.size(); ++i)
       if (keep[i])
         residuals.push_back(std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()));
-    const double mad = std::max(0.1, Median(residuals));
+    const double mad = std::max(0.1, UpperMedian(residuals));
     for (std::size_t i = 0; i < samples.size(); ++i)
       keep[i] = std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()) <= 3.0 * 1.4826 * mad;
   }

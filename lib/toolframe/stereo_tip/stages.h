@@ -46,6 +46,9 @@ cv::Mat1b PickToolRegion(const cv::Mat1i& labels, int count, const cv::Mat1f& di
 // The boundary pixels of a mask (mask pixels with a 4-neighbour outside it or on the image edge).
 std::vector<cv::Point> BoundaryPixels(const cv::Mat1b& mask);
 
+// The first of `pixels` nearest to `to_px` (precondition: not empty).
+cv::Point NearestPixel(const std::vector<cv::Point>& pixels, const Eigen::Vector2d& to_px);
+
 // True when the segment a->b lies inside the mask (sampled every half pixel).
 bool SegmentInside(const cv::Mat1b& mask, const Eigen::Vector2d& a, const Eigen::Vector2d& b);
 
