@@ -6,6 +6,7 @@
 
 #include "toolframe/cli/commands.h"
 #include "toolframe/cli/eval_command.h"
+#include "toolframe/cli/motion_tip_command.h"
 #include "toolframe/cli/pivot_command.h"
 #include "toolframe/cli/stereo_tip_command.h"
 #include "toolframe/cli/synth_command.h"
@@ -252,6 +253,69 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option("--axis-tolerance-deg", so.axis_tolerance_deg,
                                     "Sanity check: axis reprojection in the right image, deg");
 
+  // motion-tip
+  MotionTipCommandOptions motion_tip_options;
+  motion_tip::DetectorOptions& mo = motion_tip_options.detector;
+  CLI::App* motion_tip_detect_cmd = app.add_subcommand(
+      "motion-tip", "Paper 2's edge-motion tip detector and the ML tip in the hand, per grasp");
+  motion_tip_detect_cmd->add_option("--dataset", motion_tip_options.dataset_dir, "Dataset folder")
+      ->required();
+  motion_tip_detect_cmd
+      ->add_option("--out", motion_tip_options.out_dir,
+                   "Output folder (detections.jsonl, tool.json)")
+      ->required();
+  motion_tip_detect_cmd->add_flag("--json", motion_tip_options.json, "Print the summary as JSON");
+  motion_tip_detect_cmd->add_option("--name", motion_tip_options.name, "The tool's name");
+  motion_tip_detect_cmd->add_option("--threads", mo.threads,
+                                    "Worker threads over frames (0: all cores)");
+  motion_tip_detect_cmd->add_option("--blur-sigma-px", mo.edges.blur_sigma_px,
+                                    "Gaussian smoothing before the edges and block matching");
+  motion_tip_detect_cmd->add_option("--canny-low", mo.edges.canny_low, "Canny low threshold");
+  motion_tip_detect_cmd->add_option("--canny-high", mo.edges.canny_high, "Canny high threshold");
+  motion_tip_detect_cmd->add_option("--max-edges", mo.edges.max_edges,
+                                    "Edge pixels matched per frame, evenly thinned");
+  motion_tip_detect_cmd->add_option("--patch-radius-px", mo.motion.patch_radius_px,
+                                    "Block matching: the block's radius");
+  motion_tip_detect_cmd->add_option("--search-radius-px", mo.motion.search_radius_px,
+                                    "Block matching: the largest motion between frames");
+  motion_tip_detect_cmd->add_option("--noise-grey", mo.motion.noise_grey,
+                                    "Image noise in grey levels (the matching covariance)");
+  motion_tip_detect_cmd->add_option("--min-radius-px", mo.interest.min_radius_px,
+                                    "Interest operator: the smallest circle radius");
+  motion_tip_detect_cmd->add_option("--scales", mo.interest.scales,
+                                    "Interest operator: scales, radii growing by sqrt(2)");
+  motion_tip_detect_cmd->add_option("--min-response", mo.interest.min_response,
+                                    "Interest operator: weakest candidate kept");
+  motion_tip_detect_cmd->add_option("--motion", mo.motion.method, "block (paper 2) or lk")
+      ->check(CLI::IsMember({"block", "lk"}));
+  motion_tip_detect_cmd->add_option("--max-weight", mo.motion.max_weight,
+                                    "Cap of an edge's motion weight (Mahalanobis distance)");
+  motion_tip_detect_cmd->add_option("--weight-power", mo.interest.weight_power,
+                                    "Interest operator: votes carry (weight - 2)^power");
+  motion_tip_detect_cmd->add_option("--debug-dir", mo.debug_dir,
+                                    "Write each frame's motion-weighted edge map (PNG) there");
+  motion_tip_detect_cmd->add_option(
+      "--robot-candidates", mo.robot_candidates,
+      "Candidates kept per robot frame (the estimate uses the first)");
+  motion_tip_detect_cmd->add_option("--demonstration-candidates", mo.demonstration_candidates,
+                                    "Candidates kept per demonstration frame");
+  double mt_sigma_t = 0, mt_sigma_f = 0, mt_mixing = 0;
+  CLI::Option* mt_sigma_t_opt = motion_tip_detect_cmd->add_option(
+      "--sigma-t-px", mt_sigma_t, "Detection noise of true detections (default: EM)");
+  CLI::Option* mt_sigma_f_opt = motion_tip_detect_cmd->add_option(
+      "--sigma-f-px", mt_sigma_f, "Spread of false detections (default: the half diagonal)");
+  CLI::Option* mt_mixing_opt = motion_tip_detect_cmd->add_option(
+      "--mixing", mt_mixing, "Share of false detections m (default: EM)");
+  motion_tip_detect_cmd->add_option("--prior-radius-m", motion_tip_options.prior_radius_m,
+                                    "The tip lies within this of the hand");
+  motion_tip_detect_cmd->add_option("--min-rotation-deg",
+                                    motion_tip_options.min_rotation_spread_deg,
+                                    "Refuse an estimate when the hand turns less than this");
+  motion_tip_detect_cmd->add_option("--min-observations", motion_tip_options.min_observations,
+                                    "Refuse an estimate from fewer detections");
+  motion_tip_detect_cmd->add_flag("--nelder-mead", motion_tip_options.nelder_mead,
+                                  "Solve with the reference Nelder-Mead instead of Ceres");
+
   // eval
   CLI::App* eval_cmd = app.add_subcommand("eval", "Evaluate detections against truth.json");
   eval_cmd->require_subcommand(1);
@@ -268,6 +332,19 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     c->add_option("--axis-tolerance-deg", eval_options.axis_tolerance_deg,
                   "An axis farther from the truth is a wrong orientation");
   }
+  EvalMotionTipOptions eval_mt_options;
+  CLI::App* eval_mt_cmd = eval_cmd->add_subcommand(
+      "motion-tip", "2D hit rate of the strongest candidates and the tip error per grasp");
+  eval_mt_cmd
+      ->add_option("--dataset", eval_mt_options.dataset_dir, "Dataset folder (with truth.json)")
+      ->required();
+  eval_mt_cmd->add_option("--detections", eval_mt_options.detections_file, "detections.jsonl")
+      ->required();
+  eval_mt_cmd->add_option("--tool", eval_mt_options.tool_file, "tool.json, per grasp");
+  eval_mt_cmd->add_option("--out", eval_mt_options.out_dir, "Folder for eval.json");
+  eval_mt_cmd->add_option("--min-tolerance-px", eval_mt_options.min_tolerance_px,
+                          "A hit: within max(this, the tip's image radius)");
+  eval_mt_cmd->add_flag("--json", eval_mt_options.json, "Print the report as JSON");
   eval_st_cmd->add_option("--tool", eval_options.tool_file, "The fused tool.json, per grasp");
   eval_st_cmd->add_option("--out", eval_options.out_dir, "Folder for eval.json");
   eval_st_cmd->add_flag("--json", eval_options.json, "Print the report as JSON");
@@ -346,8 +423,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   motion_tip_cmd->add_option("--name", mt.name, "The dataset's name (default motion-tip-seed<S>)");
   motion_tip_cmd->add_option("--frames", mt.frames, "Frames per sequence");
   motion_tip_cmd->add_option("--fps", mt.fps, "Frame rate");
-  motion_tip_cmd->add_option(
-      "--tool", mt.tool, "drill, screwdriver, file, allen-key, machinist-hammer, rubber-mallet");
+  motion_tip_cmd->add_option("--tool", mt.tool,
+                             "drill, pencil, flat-screwdriver (procedural); screwdriver, file, "
+                             "allen-key, machinist-hammer, rubber-mallet (meshes)");
   motion_tip_cmd->add_option("--grasp-range-deg", mt.grasp_range_deg, "Grasp rotation, uniform +-");
   motion_tip_cmd->add_option("--width", mt.width_px, "Image width, px");
   motion_tip_cmd->add_option("--height", mt.height_px, "Image height, px");
@@ -446,6 +524,13 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       return RunStereoTip(stereo_tip_options, out, err);
     }
     if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);
+    if (motion_tip_detect_cmd->parsed()) {
+      if (mt_sigma_t_opt->count() > 0) motion_tip_options.sigma_t_px = mt_sigma_t;
+      if (mt_sigma_f_opt->count() > 0) motion_tip_options.sigma_f_px = mt_sigma_f;
+      if (mt_mixing_opt->count() > 0) motion_tip_options.mixing = mt_mixing;
+      return RunMotionTip(motion_tip_options, out, err);
+    }
+    if (eval_mt_cmd->parsed()) return RunEvalMotionTip(eval_mt_options, out, err);
     if (eval_roc_cmd->parsed()) return RunEvalRoc(eval_options, out, err);
     if (pivot_cmd->parsed()) {
       if (pivot_options.poses_file.empty() == pivot_options.dataset_dir.empty()) {

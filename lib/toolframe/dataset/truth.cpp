@@ -56,6 +56,10 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
         }
       }
       if (const auto n = f.Find("negative")) frame.negative = n->NonEmptyString();
+      if (const auto l = f.Find("label_files")) {
+        for (const std::string& role : l->Keys())
+          frame.label_files[role] = l->At(role).NonEmptyString();
+      }
       if (const auto h = f.Find("hinge")) {
         HingeTruth hinge;
         hinge.axis_in_camera = h->At("axis_in_camera").UnitVector3();

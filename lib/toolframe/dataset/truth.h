@@ -33,6 +33,9 @@ struct TruthFrame {
   // Extension (toolframe synth): why a designed negative trial has no visible tip ("no bit", "tip
   // occluded", "tip out of view"); empty otherwise, also when the tip is hidden by chance.
   std::string negative;
+  // Extension (toolframe synth): image role -> the 16-bit instance-label PNG, relative to the
+  // dataset (docs/synth.md: 0 background, 1 tool body, 2 tip part, 3 hand, 4 target, 5+ clutter).
+  std::map<std::string, std::string> label_files;
 };
 
 struct Truth {

@@ -33,10 +33,11 @@ std::string MotionTipOptions::Problem() const {
     return "--count: need at least one sequence (or --demonstrations)";
   if (frames < 2 || frames > 100000) return "--frames: must be in 2..100000";
   if (!(fps > 0.0 && fps <= 1000.0)) return "--fps: must be in (0, 1000]";
-  static const char* kTools[] = {"drill",     "screwdriver",      "file",
-                                 "allen-key", "machinist-hammer", "rubber-mallet"};
+  static const char* kTools[] = {"drill", "pencil",    "flat-screwdriver", "screwdriver",
+                                 "file",  "allen-key", "machinist-hammer", "rubber-mallet"};
   if (std::find(std::begin(kTools), std::end(kTools), tool) == std::end(kTools)) {
-    return "--tool: one of drill, screwdriver, file, allen-key, machinist-hammer, rubber-mallet";
+    return "--tool: one of drill, pencil, flat-screwdriver, screwdriver, file, allen-key, "
+           "machinist-hammer, rubber-mallet";
   }
   if (!(grasp_range_deg >= 0.0 && grasp_range_deg <= 30.0))
     return "--grasp-range-deg: must be in [0, 30]";
@@ -53,7 +54,9 @@ std::string MotionTipOptions::Problem() const {
 SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::path& out_dir) {
   if (const std::string why = options.Problem(); !why.empty()) throw std::invalid_argument(why);
   const Assets assets = LoadAssets(options.assets_dir);
-  HeldTool held = DrillTool(0.07, 0.006);
+  HeldTool held = options.tool == "pencil"             ? PencilTool(0.17, 0.0074)
+                  : options.tool == "flat-screwdriver" ? ScrewdriverTool(0.1, 0.006)
+                                                       : DrillTool(0.07, 0.006);
   for (std::size_t i = 0; i < assets.clutter_names.size(); ++i) {
     if (assets.clutter_names[i] == options.tool) {
       held = MeshTool(assets.clutter_meshes[i],

@@ -21,7 +21,8 @@ struct MotionTipOptions {
   std::string name;        // the manifest's name; "" = "motion-tip-seed<seed>"
   int frames = 60;         // frames per sequence
   double fps = 30.0;
-  // "drill" (procedural, bit as the tip part) or a workshop-tool mesh: "screwdriver", "file",
+  // "drill" (procedural, bit as the tip part), "pencil" (procedural, 17 cm, sharpened),
+  // "flat-screwdriver" (procedural, a 10 cm shaft) or a workshop-tool mesh: "screwdriver", "file",
   // "allen-key", "machinist-hammer", "rubber-mallet" (held along its longest side; the tip is
   // its farthest point from the hand along that side).
   std::string tool = "drill";

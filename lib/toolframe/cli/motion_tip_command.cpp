@@ -1,0 +1,348 @@
+#include "toolframe/cli/motion_tip_command.h"
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "toolframe/cli/app.h"
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+#include "toolframe/core/numbers.h"
+#include "toolframe/dataset/dataset.h"
+#include "toolframe/dataset/truth.h"
+#include "toolframe/motion_tip/eval.h"
+#include "toolframe/motion_tip/records.h"
+#include "toolframe/tip_estimation/estimator.h"
+#include "toolframe/tool/tool_file.h"
+
+namespace toolframe::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using motion_tip::Detection;
+using motion_tip::Status;
+
+nlohmann::json Config(const MotionTipCommandOptions& o) {
+  const motion_tip::DetectorOptions& d = o.detector;
+  nlohmann::json j = {{"blur_sigma_px", d.edges.blur_sigma_px},
+                      {"canny_low", d.edges.canny_low},
+                      {"canny_high", d.edges.canny_high},
+                      {"max_edges", d.edges.max_edges},
+                      {"patch_radius_px", d.motion.patch_radius_px},
+                      {"search_radius_px", d.motion.search_radius_px},
+                      {"orientation_tolerance_deg", d.motion.orientation_tolerance_deg},
+                      {"noise_grey", d.motion.noise_grey},
+                      {"affine_iterations", d.motion.affine_iterations},
+                      {"tukey_c", d.motion.tukey_c},
+                      {"max_weight", d.motion.max_weight},
+                      {"min_radius_px", d.interest.min_radius_px},
+                      {"scales", d.interest.scales},
+                      {"min_response", d.interest.min_response},
+                      {"prior_radius_m", o.prior_radius_m},
+                      {"min_rotation_spread_deg", o.min_rotation_spread_deg},
+                      {"min_observations", o.min_observations},
+                      {"solver", o.nelder_mead ? "nelder-mead" : "ceres"}};
+  j["sigma_t_px"] = o.sigma_t_px ? nlohmann::json(*o.sigma_t_px) : nlohmann::json("em");
+  j["sigma_f_px"] = o.sigma_f_px ? nlohmann::json(*o.sigma_f_px) : nlohmann::json("image");
+  j["mixing"] = o.mixing ? nlohmann::json(*o.mixing) : nlohmann::json("em");
+  return j;
+}
+
+// The tip frame: origin at the tip, z from the hand's origin toward it (paper 2 measures a point,
+// not an axis), x the hand's x made orthogonal to z. The covariance: the position's, and the
+// axis's small rotation by the same linearisation (z = t / |t|), the roll unobservable.
+tool::ToolFrame TipFrame(const std::string& name, const std::string& hand_frame,
+                         const tip_estimation::Estimate& e) {
+  const Eigen::Vector3d t = e.tip_in_hand_m;
+  const Eigen::Vector3d z = t.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z.x() * z;
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z.y() * z;
+  x.normalize();
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = z.cross(x);
+  r.col(2) = z;
+  tool::ToolFrame f = tool::MakeToolFrame(name, hand_frame, "tool_tip", Rigid3(r, t), "motion-tip");
+  // d z = (I - z z^T) d t / |t|; in the tip frame, z_true ~ z + ry x - rx y.
+  Eigen::Matrix<double, 5, 3> j = Eigen::Matrix<double, 5, 3>::Zero();
+  j.topRows<3>() = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d p = (Eigen::Matrix3d::Identity() - z * z.transpose()) / t.norm();
+  j.row(3) = -(r.col(1).transpose() * p);
+  j.row(4) = r.col(0).transpose() * p;
+  Eigen::Matrix<double, 6, 6> c = Eigen::Matrix<double, 6, 6>::Zero();
+  c.topLeftCorner<5, 5>() = j * e.covariance_m2 * j.transpose();
+  c(5, 5) = M_PI * M_PI / 3.0;
+  c = 0.5 * (c + c.transpose()).eval();
+  f.covariance = c;
+  return f;
+}
+
+}  // namespace
+
+int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std::ostream& err) {
+  if (options.dataset_dir.empty() || options.out_dir.empty()) {
+    err << "error: --dataset DIR and --out DIR are required\n";
+    return kExitBadInput;
+  }
+  if (const std::string why = options.detector.Problem(); !why.empty()) {
+    err << "error: " << why << "\n";
+    return kExitBadInput;
+  }
+  if (!(options.prior_radius_m > 0) || !(options.min_rotation_spread_deg >= 0) ||
+      options.min_observations < 2 || (options.sigma_t_px && !(*options.sigma_t_px > 0)) ||
+      (options.sigma_f_px && !(*options.sigma_f_px > 0)) ||
+      (options.mixing && !(*options.mixing >= 0 && *options.mixing < 1))) {
+    err << "error: --prior-radius-m, --sigma-t-px, --sigma-f-px > 0, --mixing in [0, 1), "
+           "--min-rotation-deg >= 0, --min-observations >= 2\n";
+    return kExitBadInput;
+  }
+  std::optional<dataset::Dataset> data;
+  try {
+    data = dataset::Dataset::Open(options.dataset_dir);
+  } catch (const InputError& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  std::error_code ec;
+  fs::create_directories(options.out_dir, ec);
+  if (ec) {
+    err << "error: " << options.out_dir << ": cannot create the output folder: " << ec.message()
+        << "\n";
+    return kExitBadInput;
+  }
+  const std::vector<Detection> detections = motion_tip::DetectAll(*data, options.detector);
+  if (detections.empty()) {
+    err << "error: " << data->manifest_path().string() << ": no frame of a mono or stereo camera\n";
+    return kExitBadInput;
+  }
+
+  // The robot's grasps: frames with a hand pose, not demonstrations.
+  std::vector<std::string> grasps;
+  std::map<std::string, std::vector<const Detection*>> by_grasp;
+  for (const Detection& d : detections) {
+    const dataset::Frame& f = data->frame(d.frame_index);
+    if (d.demonstration || !f.has_hand_pose) continue;
+    if (!by_grasp.count(d.grasp)) grasps.push_back(d.grasp);
+    by_grasp[d.grasp].push_back(&d);
+  }
+  const std::string name = !options.name.empty()                 ? options.name
+                           : !data->manifest().tool.name.empty() ? data->manifest().tool.name
+                                                                 : "tool";
+  tip_estimation::EstimateOptions eo;
+  eo.sigma_t_px = options.sigma_t_px;
+  eo.sigma_f_px = options.sigma_f_px;
+  eo.mixing = options.mixing;
+  eo.prior.max_distance_m = options.prior_radius_m;
+  eo.min_rotation_spread_deg = options.min_rotation_spread_deg;
+  eo.min_observations = options.min_observations;
+  eo.solver =
+      options.nelder_mead ? tip_estimation::Solver::kNelderMead : tip_estimation::Solver::kCeres;
+  tool::ToolFile file;
+  file.is_array = grasps.size() > 1;
+  int usable = 0;
+  nlohmann::ordered_json summary = nlohmann::ordered_json::array();
+  for (const std::string& grasp : grasps) {
+    std::vector<tip_estimation::Observation> obs;
+    int not_found = 0, failed = 0;
+    const camera::PinholeCamera* cam = nullptr;
+    std::string camera_problem;
+    for (const Detection* d : by_grasp[grasp]) {
+      const dataset::Frame& f = data->frame(d->frame_index);
+      const dataset::Sensor& s = data->manifest().SensorOf(f);
+      const camera::PinholeCamera& c = s.type == dataset::SensorType::kStereo
+                                           ? data->StereoCalibrationOf(f.sensor).left
+                                           : data->MonoCalibrationOf(f.sensor);
+      if (cam && cam != &c) camera_problem = "the grasp's frames come from different cameras";
+      cam = &c;
+      if (d->status != Status::kFound) {
+        not_found += d->status == Status::kNotFound;
+        failed += d->status == Status::kFailed;
+        continue;
+      }
+      obs.push_back({d->candidates.front().px, f.camera_from_hand});
+    }
+    tip_estimation::Estimate e;
+    if (!camera_problem.empty()) {
+      e.reason = camera_problem;
+    } else {
+      e = tip_estimation::EstimateTip(*cam, obs, eo);
+    }
+    tool::ToolFrame frame = e.usable
+                                ? TipFrame(name, data->manifest().hand_frame, e)
+                                : tool::MakeToolFrame(name, data->manifest().hand_frame, "tool_tip",
+                                                      Rigid3::Identity(), "motion-tip");
+    if (!grasp.empty() || file.is_array)
+      frame.grasp = grasp.empty() ? std::string("default") : grasp;
+    frame.provenance.dataset_name = data->manifest().name;
+    frame.provenance.config = Config(options);
+    frame.quality.usable = e.usable;
+    frame.quality.reason = e.usable ? "" : e.reason;
+    frame.quality.views_used = e.inliers;
+    frame.quality.views_rejected = static_cast<int>(by_grasp[grasp].size()) - e.inliers;
+    nlohmann::ordered_json g = {
+        {"grasp", grasp}, {"frames", by_grasp[grasp].size()}, {"detections", obs.size()}};
+    if (e.usable) {
+      ++usable;
+      frame.quality.extra = {{"sigma_t_px", e.sigma_t_px},
+                             {"sigma_f_px", e.sigma_f_px},
+                             {"mixing", e.mixing},
+                             {"inlier_reprojection_rms_px", e.rms_inlier_reprojection_px},
+                             {"rotation_spread_deg", e.rotation_spread_deg},
+                             {"frames_not_found", not_found},
+                             {"frames_failed", failed},
+                             {"axis", "from the hand's origin toward the tip (not measured)"},
+                             {"roll", "not observable: x is the hand's x made orthogonal to z"}};
+      const Eigen::Vector3d t = e.tip_in_hand_m * 1000.0;
+      g["tip_in_hand_mm"] = {t.x(), t.y(), t.z()};
+      g["sigma_mm"] = {std::sqrt(e.covariance_m2(0, 0)) * 1000,
+                       std::sqrt(e.covariance_m2(1, 1)) * 1000,
+                       std::sqrt(e.covariance_m2(2, 2)) * 1000};
+      g["inliers"] = e.inliers;
+      g["sigma_t_px"] = e.sigma_t_px;
+      g["mixing"] = e.mixing;
+    } else {
+      g["reason"] = e.reason;
+    }
+    file.tools.push_back(frame);
+    summary.push_back(g);
+  }
+  try {
+    motion_tip::WriteDetections(fs::path(options.out_dir) / "detections.jsonl", detections);
+    if (!file.tools.empty()) tool::WriteToolFile(fs::path(options.out_dir) / "tool.json", file);
+  } catch (const std::exception& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+
+  std::map<std::string, int> counts;
+  std::vector<double> total, edges, motion, affine, weighting, interest;
+  for (const Detection& d : detections) {
+    ++counts[motion_tip::StatusName(d.status)];
+    if (d.status == Status::kFailed) continue;
+    total.push_back(d.times.total);
+    edges.push_back(d.times.edges);
+    motion.push_back(d.times.motion);
+    affine.push_back(d.times.affine);
+    weighting.push_back(d.times.weighting);
+    interest.push_back(d.times.interest);
+  }
+  if (options.json) {
+    nlohmann::ordered_json j;
+    j["frames"] = detections.size();
+    j["status"] = counts;
+    j["median_ms"] = {{"total", Median(total)},         {"edges", Median(edges)},
+                      {"motion", Median(motion)},       {"affine", Median(affine)},
+                      {"weighting", Median(weighting)}, {"interest", Median(interest)}};
+    j["grasps"] = summary;
+    out << j.dump(2) << "\n";
+  } else {
+    out << "motion-tip: " << detections.size() << " frames: " << counts["found"] << " found, "
+        << counts["not found"] << " not found, " << counts["failed"] << " failed\n";
+    out << std::fixed << std::setprecision(1) << "median per frame " << Median(total)
+        << " ms (edges " << Median(edges) << ", motion " << Median(motion) << ", affine "
+        << Median(affine) << ", weighting " << Median(weighting) << ", interest "
+        << Median(interest) << ")\n";
+    for (const auto& g : summary) {
+      out << "grasp "
+          << (g["grasp"].get<std::string>().empty() ? "(default)" : g["grasp"].get<std::string>())
+          << ": ";
+      if (g.contains("tip_in_hand_mm")) {
+        out << "tip in hand (" << g["tip_in_hand_mm"][0].get<double>() << ", "
+            << g["tip_in_hand_mm"][1].get<double>() << ", " << g["tip_in_hand_mm"][2].get<double>()
+            << ") mm +- (" << g["sigma_mm"][0].get<double>() << ", "
+            << g["sigma_mm"][1].get<double>() << ", " << g["sigma_mm"][2].get<double>() << ") from "
+            << g["inliers"].get<int>() << " of " << g["detections"].get<std::size_t>()
+            << " detections\n";
+      } else {
+        out << "not usable: " << g["reason"].get<std::string>() << "\n";
+      }
+    }
+    out << "wrote " << (fs::path(options.out_dir) / "detections.jsonl").string()
+        << (file.tools.empty() ? "" : " and tool.json") << "\n";
+  }
+  return usable > 0 || grasps.empty() ? kExitOk : kExitFailed;
+}
+
+int RunEvalMotionTip(const EvalMotionTipOptions& o, std::ostream& out, std::ostream& err) {
+  if (!(o.min_tolerance_px > 0)) {
+    err << "error: --min-tolerance-px must be > 0\n";
+    return kExitBadInput;
+  }
+  try {
+    const dataset::Dataset data = dataset::Dataset::Open(o.dataset_dir);
+    if (!data.has_truth())
+      throw InputError(data.truth_path().string(), "",
+                       "no truth.json: nothing to evaluate against");
+    const dataset::Truth truth = dataset::ReadTruth(data.truth_path());
+    dataset::CheckTruthAgainst(truth, data.manifest(), data.truth_path().string());
+    const std::vector<Detection> detections = motion_tip::ReadDetections(o.detections_file);
+    for (const Detection& d : detections) {
+      if (!truth.FindFrame(d.frame_id)) {
+        throw InputError(
+            o.detections_file, "frame \"" + d.frame_id + "\"",
+            "not a frame of the dataset's truth.json (detections of another dataset?)");
+      }
+    }
+    std::vector<motion_tip::ToolEstimate> tools;
+    if (!o.tool_file.empty()) {
+      const tool::ToolFile file = tool::ReadToolFile(o.tool_file);
+      for (const tool::ToolFrame& t : file.tools) {
+        motion_tip::ToolEstimate e;
+        e.grasp = t.grasp.value_or("");
+        if (t.quality.usable) e.tip_in_hand_m = t.parent_from_child.translation;
+        e.reason = t.quality.reason;
+        tools.push_back(e);
+      }
+    }
+    motion_tip::EvalOptions eo;
+    eo.min_tolerance_px = o.min_tolerance_px;
+    const motion_tip::EvalReport r =
+        motion_tip::Evaluate(truth, data.root(), detections, eo, tools);
+    const nlohmann::ordered_json j = motion_tip::ReportToJson(r, eo);
+    if (!o.out_dir.empty()) {
+      fs::create_directories(o.out_dir);
+      WriteFileAtomic(fs::path(o.out_dir) / "eval.json", j.dump(2) + "\n");
+    }
+    if (o.json) {
+      out << j.dump(2) << "\n";
+      return kExitOk;
+    }
+    out << std::fixed << std::setprecision(1);
+    if (r.robot_visible > 0) {
+      out << "robot frames with a visible tip: " << r.robot_visible
+          << ", strongest candidate within "
+          << "max(" << o.min_tolerance_px << " px, tip radius): " << r.robot_hits << " ("
+          << 100.0 * r.robot_hits / r.robot_visible << " %); error median "
+          << r.robot_error_px.median << " px, p95 " << r.robot_error_px.p95 << "\n";
+    }
+    if (r.demo_visible > 0) {
+      out << "demonstration frames with a visible tip: " << r.demo_visible << ", strongest hits "
+          << r.demo_hits << " (" << 100.0 * r.demo_hits / r.demo_visible << " %), any of the "
+          << "candidates " << r.demo_hits_any << " (" << 100.0 * r.demo_hits_any / r.demo_visible
+          << " %)\n";
+    }
+    out << "frames without a visible tip: " << r.not_visible << ", failed: " << r.failed << "\n";
+    for (const motion_tip::GraspEval& g : r.grasps) {
+      out << "grasp " << (g.grasp.empty() ? "(default)" : g.grasp) << ": ";
+      if (g.usable) {
+        out << std::setprecision(2) << "tip error " << g.tip_error_mm << " mm\n"
+            << std::setprecision(1);
+      } else {
+        out << "not usable" << (g.reason.empty() ? "" : ": " + g.reason) << "\n";
+      }
+    }
+    if (r.grasp_error_mm.n > 0) {
+      out << std::setprecision(2) << "tip error over " << r.grasp_error_mm.n
+          << " usable grasps: median " << r.grasp_error_mm.median << " mm, max "
+          << r.grasp_error_mm.max << " mm\n";
+    }
+    return kExitOk;
+  } catch (const InputError& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+}
+
+}  // namespace toolframe::cli

@@ -1,0 +1,41 @@
+// `toolframe motion-tip --dataset D --out O`: paper 2's edge-motion tip detector over a recorded
+// mono video, and per robot grasp the maximum-likelihood tip in the hand frame; writes
+// O/detections.jsonl and O/tool.json (docs/motion-tip.md). `toolframe eval motion-tip` scores them.
+#pragma once
+
+#include <optional>
+#include <ostream>
+#include <string>
+
+#include "toolframe/motion_tip/detector.h"
+
+namespace toolframe::cli {
+
+struct MotionTipCommandOptions {
+  std::string dataset_dir;
+  std::string out_dir;
+  bool json = false;
+  std::string name;  // the tool's name in tool.json; "" = the dataset's tool name, else "tool"
+  motion_tip::DetectorOptions detector;
+  std::optional<double> sigma_t_px, sigma_f_px, mixing;  // unset: EM / the image
+  double prior_radius_m = 1.0;
+  double min_rotation_spread_deg = 10.0;
+  int min_observations = 6;
+  bool nelder_mead = false;  // the reference solver instead of Ceres
+};
+
+// Exit codes: kExitOk when at least one grasp has a usable tip (or the dataset has only
+// demonstrations); kExitBadInput for bad options or an unreadable dataset; kExitFailed otherwise.
+int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std::ostream& err);
+
+struct EvalMotionTipOptions {
+  std::string dataset_dir;
+  std::string detections_file;
+  std::string tool_file;  // optional
+  std::string out_dir;    // optional: eval.json
+  double min_tolerance_px = 5.0;
+  bool json = false;
+};
+int RunEvalMotionTip(const EvalMotionTipOptions& options, std::ostream& out, std::ostream& err);
+
+}  // namespace toolframe::cli

@@ -1,0 +1,223 @@
+#include "toolframe/motion_tip/detector.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "toolframe/core/error.h"
+#include "toolframe/dataset/images.h"
+#include "toolframe/motion_tip/stages.h"
+
+namespace toolframe::motion_tip {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// The image role of a camera sensor's frames: "image" (mono) or "left" (stereo).
+const char* Role(dataset::SensorType type) {
+  return type == dataset::SensorType::kStereo ? "left" : "image";
+}
+
+cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame) {
+  const dataset::Sensor& sensor = data.manifest().SensorOf(frame);
+  const char* role = Role(sensor.type);
+  const cv::Mat image = dataset::LoadImage(data, frame, role, cv::IMREAD_GRAYSCALE);
+  const camera::PinholeCamera& cam = sensor.type == dataset::SensorType::kStereo
+                                         ? data.StereoCalibrationOf(frame.sensor).left
+                                         : data.MonoCalibrationOf(frame.sensor);
+  dataset::CheckImageSize(data, frame, role, image, cam.width_px, cam.height_px);
+  return image;
+}
+
+Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
+                     const dataset::Frame& partner, bool forward, const DetectorOptions& o) {
+  Detection d;
+  d.frame_id = frame.id;
+  d.grasp = frame.grasp;
+  d.frame_index = frame.index;
+  d.demonstration = frame.demonstration;
+  d.paired_with = partner.id;
+  const Clock::time_point start = Clock::now();
+  try {
+    const cv::Mat1b a = LoadGrey(data, frame), b = LoadGrey(data, partner);
+    Clock::time_point t = Clock::now();
+    d.times.load = Ms(start, t);
+    const EdgeImage ea = PrepareEdges(a, o.edges), eb = PrepareEdges(b, o.edges);
+    Clock::time_point t2 = Clock::now();
+    d.times.edges = Ms(t, t2);
+    t = t2;
+    const bool lk = o.motion.method == "lk";
+    std::vector<EdgeMotion> motions = lk ? TrackEdges(ea, eb, o.motion, o.edges.max_edges)
+                                         : MatchEdges(ea, eb, o.motion, o.edges.max_edges);
+    // Paired with the frame before: the motion from it to this one, as if forward in time.
+    if (!forward)
+      for (EdgeMotion& m : motions) m.motion_px = -m.motion_px;
+    t2 = Clock::now();
+    d.times.motion = Ms(t, t2);
+    t = t2;
+    d.edges = static_cast<int>(motions.size());
+    const GlobalMotion global = FitGlobalMotion(motions, o.motion);
+    if (lk) {
+      // Lucas-Kanade needs no recheck: it has no candidate set to pick a wrong edge from.
+    } else if (forward) {
+      RecheckAgainstModel(ea, eb, global, o.motion, &motions);
+    } else {
+      // The model is of the motion from the partner to this frame; matched the other way round.
+      GlobalMotion back = global;
+      back.affine = -global.affine;
+      for (EdgeMotion& m : motions) m.motion_px = -m.motion_px;
+      RecheckAgainstModel(ea, eb, back, o.motion, &motions);
+      for (EdgeMotion& m : motions) m.motion_px = -m.motion_px;
+    }
+    // Row-major for the record.
+    d.global_affine = {global.affine(0, 0), global.affine(0, 1), global.affine(0, 2),
+                       global.affine(1, 0), global.affine(1, 1), global.affine(1, 2)};
+    t2 = Clock::now();
+    d.times.affine = Ms(t, t2);
+    t = t2;
+    const std::vector<double> weights = MotionWeights(motions, global, o.motion);
+    if (!o.debug_dir.empty()) {
+      // The motion-weighted edge map: grey image dimmed, each edge pixel coloured by its weight.
+      cv::Mat canvas;
+      cv::cvtColor(a / 3, canvas, cv::COLOR_GRAY2BGR);
+      for (std::size_t i = 0; i < motions.size(); ++i) {
+        const double v = std::min(1.0, weights[i] / 20.0);
+        canvas.at<cv::Vec3b>(static_cast<int>(motions[i].px.y()),
+                             static_cast<int>(motions[i].px.x())) =
+            cv::Vec3b(static_cast<uchar>(255 * (1 - v)), static_cast<uchar>(80 + 100 * v),
+                      static_cast<uchar>(255 * v));
+      }
+      std::filesystem::create_directories(o.debug_dir);
+      cv::imwrite((std::filesystem::path(o.debug_dir) / (frame.id + "_weights.png")).string(),
+                  canvas);
+    }
+    d.moving_edges = static_cast<int>(
+        std::count_if(weights.begin(), weights.end(), [](double w) { return w > 3.0; }));
+    t2 = Clock::now();
+    d.times.weighting = Ms(t, t2);
+    t = t2;
+    d.candidates =
+        InterestPoints(motions, weights, a.size(), o.interest,
+                       frame.demonstration ? o.demonstration_candidates : o.robot_candidates);
+    t2 = Clock::now();
+    d.times.interest = Ms(t, t2);
+    if (d.candidates.empty()) {
+      d.status = Status::kNotFound;
+      d.reason = d.moving_edges == 0 ? "no edge moves apart from the image's global motion"
+                                     : "no interest point above the response threshold";
+    } else {
+      d.status = Status::kFound;
+    }
+  } catch (const InputError& e) {
+    d.status = Status::kFailed;
+    d.reason = e.what();
+  } catch (const cv::Exception& e) {
+    d.status = Status::kFailed;
+    d.reason = std::string("OpenCV: ") + e.what();
+  }
+  d.times.total = Ms(start, Clock::now());
+  return d;
+}
+
+}  // namespace
+
+const char* StatusName(Status status) {
+  switch (status) {
+    case Status::kFound:
+      return "found";
+    case Status::kNotFound:
+      return "not found";
+    case Status::kFailed:
+      break;
+  }
+  return "failed";
+}
+
+std::string DetectorOptions::Problem() const {
+  if (!(edges.blur_sigma_px >= 0 && edges.blur_sigma_px <= 10))
+    return "--blur-sigma-px: must be in [0, 10]";
+  if (!(edges.canny_low > 0 && edges.canny_high >= edges.canny_low))
+    return "--canny-low/--canny-high: need 0 < low <= high";
+  if (edges.max_edges < 1) return "--max-edges: must be >= 1";
+  if (motion.patch_radius_px < 1 || motion.patch_radius_px > 10)
+    return "--patch-radius-px: must be in 1..10";
+  if (motion.search_radius_px < 1 || motion.search_radius_px > 200)
+    return "--search-radius-px: must be in 1..200";
+  if (!(motion.noise_grey > 0)) return "--noise-grey: must be > 0";
+  if (motion.method != "block" && motion.method != "lk") return "--motion: block or lk";
+  if (motion.lk_window_px < 5 || motion.lk_levels < 0 || motion.lk_levels > 6)
+    return "--lk-window-px >= 5, --lk-levels in 0..6";
+  if (!(interest.min_radius_px >= 1)) return "--min-radius-px: must be >= 1";
+  if (interest.scales < 1 || interest.scales > 20) return "--scales: must be in 1..20";
+  if (robot_candidates < 1 || demonstration_candidates < 1) return "--candidates: must be >= 1";
+  if (threads < 0) return "--threads: must be >= 0";
+  return "";
+}
+
+std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOptions& options) {
+  // Frames of camera sensors with images, in manifest order; each paired with the next frame of the
+  // same sensor and grasp.
+  std::vector<const dataset::Frame*> frames;
+  for (const dataset::Frame& f : data.frames()) {
+    const dataset::SensorType type = data.manifest().SensorOf(f).type;
+    if (type == dataset::SensorType::kMono || type == dataset::SensorType::kStereo)
+      frames.push_back(&f);
+  }
+  std::map<std::pair<std::string, std::string>, std::vector<std::size_t>> sequences;
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    sequences[{frames[i]->sensor, frames[i]->grasp}].push_back(i);
+  std::vector<std::pair<std::size_t, bool>> partner(frames.size(), {0, true});
+  std::vector<bool> alone(frames.size(), false);
+  for (const auto& entry : sequences) {
+    const std::vector<std::size_t>& s = entry.second;
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      if (s.size() < 2) {
+        alone[s[k]] = true;
+      } else if (k + 1 < s.size()) {
+        partner[s[k]] = {s[k + 1], true};
+      } else {
+        partner[s[k]] = {s[k - 1], false};
+      }
+    }
+  }
+  std::vector<Detection> out(frames.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i = next++; i < frames.size(); i = next++) {
+      if (alone[i]) {
+        Detection& d = out[i];
+        d.frame_id = frames[i]->id;
+        d.grasp = frames[i]->grasp;
+        d.frame_index = frames[i]->index;
+        d.demonstration = frames[i]->demonstration;
+        d.status = Status::kFailed;
+        d.reason = "the only frame of its sensor and grasp: no motion to measure";
+        continue;
+      }
+      out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, options);
+    }
+  };
+  int n = options.threads > 0 ? options.threads
+                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  n = std::min<int>(n, static_cast<int>(std::max<std::size_t>(1, frames.size())));
+  if (n <= 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) pool.emplace_back(work);
+    for (std::thread& t : pool) t.join();
+  }
+  return out;
+}
+
+}  // namespace toolframe::motion_tip

@@ -1,0 +1,159 @@
+#include "toolframe/motion_tip/eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+
+#include "toolframe/core/error.h"
+#include "toolframe/core/numbers.h"
+
+namespace toolframe::motion_tip {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double TipRadiusPx(const std::filesystem::path& label_file, const Eigen::Vector2d& tip,
+                   double window) {
+  const cv::Mat labels = cv::imread(label_file.string(), cv::IMREAD_UNCHANGED);
+  if (labels.empty()) throw InputError(label_file.string(), "", "cannot read the label image");
+  if (labels.channels() != 1) throw InputError(label_file.string(), "", "expected one channel");
+  cv::Mat1i l;
+  labels.convertTo(l, CV_32S);
+  int n = 0;
+  const int r = static_cast<int>(std::ceil(window));
+  for (int y = static_cast<int>(tip.y()) - r; y <= static_cast<int>(tip.y()) + r; ++y) {
+    for (int x = static_cast<int>(tip.x()) - r; x <= static_cast<int>(tip.x()) + r; ++x) {
+      if (x < 0 || y < 0 || x >= l.cols || y >= l.rows) continue;
+      if (std::hypot(x - tip.x(), y - tip.y()) <= window && l(y, x) == 2) ++n;
+    }
+  }
+  return std::sqrt(n / kPi);
+}
+
+nlohmann::ordered_json StatsJson(const Stats& s) {
+  return {{"n", s.n}, {"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
+}
+
+}  // namespace
+
+Stats ComputeStats(std::vector<double> v) {
+  Stats s;
+  s.n = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  s.median = Median(v);
+  s.p95 = v[std::min(
+      v.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(v.size()))) - 1)];
+  s.max = v.back();
+  return s;
+}
+
+EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
+                    const std::vector<Detection>& detections, const EvalOptions& options,
+                    const std::vector<ToolEstimate>& tools) {
+  EvalReport r;
+  std::vector<double> robot_err, demo_err;
+  for (const Detection& d : detections) {
+    const dataset::TruthFrame* t = truth.FindFrame(d.frame_id);
+    if (!t) continue;
+    FrameEval e;
+    e.frame_id = d.frame_id;
+    e.grasp = d.grasp;
+    e.demonstration = d.demonstration;
+    const auto px = t->tip_px.find("image") != t->tip_px.end() ? t->tip_px.find("image")
+                                                               : t->tip_px.find("left");
+    e.visible = t->tip_visible && px != t->tip_px.end();
+    e.found = d.status == Status::kFound && !d.candidates.empty();
+    if (d.status == Status::kFailed) ++r.failed;
+    if (!e.visible) {
+      ++r.not_visible;
+      r.frames.push_back(e);
+      continue;
+    }
+    double radius = 0;
+    const auto lf = t->label_files.find(px->first);
+    if (lf != t->label_files.end())
+      radius = TipRadiusPx(dataset_dir / lf->second, px->second, options.radius_window_px);
+    e.tolerance_px = std::max(options.min_tolerance_px, radius);
+    if (e.found) {
+      e.error_px = (d.candidates.front().px - px->second).norm();
+      e.hit = e.error_px <= e.tolerance_px;
+      for (const Candidate& c : d.candidates)
+        if ((c.px - px->second).norm() <= e.tolerance_px) e.hit_any = true;
+      (e.demonstration ? demo_err : robot_err).push_back(e.error_px);
+    }
+    if (e.demonstration) {
+      ++r.demo_visible;
+      r.demo_hits += e.hit;
+      r.demo_hits_any += e.hit_any;
+    } else {
+      ++r.robot_visible;
+      r.robot_hits += e.hit;
+    }
+    r.frames.push_back(e);
+  }
+  r.robot_error_px = ComputeStats(robot_err);
+  r.demo_error_px = ComputeStats(demo_err);
+  std::vector<double> grasp_err;
+  for (const ToolEstimate& tool : tools) {
+    GraspEval g;
+    g.grasp = tool.grasp;
+    g.reason = tool.reason;
+    const std::optional<Rigid3> truth_tip = truth.HandFromTip(tool.grasp);
+    if (tool.tip_in_hand_m && truth_tip) {
+      g.usable = true;
+      g.tip_error_mm = 1000.0 * (*tool.tip_in_hand_m - truth_tip->translation).norm();
+      grasp_err.push_back(g.tip_error_mm);
+    }
+    r.grasps.push_back(g);
+  }
+  r.grasp_error_mm = ComputeStats(grasp_err);
+  return r;
+}
+
+nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& o) {
+  nlohmann::ordered_json j;
+  j["tolerance"] = {{"min_px", o.min_tolerance_px}, {"radius_window_px", o.radius_window_px}};
+  j["robot"] = {{"visible_frames", r.robot_visible},
+                {"hits", r.robot_hits},
+                {"hit_rate", r.robot_visible ? double(r.robot_hits) / r.robot_visible : 0.0},
+                {"error_px", StatsJson(r.robot_error_px)}};
+  j["demonstration"] = {
+      {"visible_frames", r.demo_visible},
+      {"hits_strongest", r.demo_hits},
+      {"hits_any_candidate", r.demo_hits_any},
+      {"hit_rate_strongest", r.demo_visible ? double(r.demo_hits) / r.demo_visible : 0.0},
+      {"hit_rate_any", r.demo_visible ? double(r.demo_hits_any) / r.demo_visible : 0.0},
+      {"error_px", StatsJson(r.demo_error_px)}};
+  j["frames_tip_not_visible"] = r.not_visible;
+  j["frames_failed"] = r.failed;
+  nlohmann::ordered_json g = nlohmann::ordered_json::array();
+  for (const GraspEval& e : r.grasps) {
+    nlohmann::ordered_json x = {{"grasp", e.grasp}, {"usable", e.usable}};
+    if (e.usable) x["tip_error_mm"] = e.tip_error_mm;
+    if (!e.reason.empty()) x["reason"] = e.reason;
+    g.push_back(x);
+  }
+  j["grasps"] = g;
+  j["grasp_tip_error_mm"] = StatsJson(r.grasp_error_mm);
+  nlohmann::ordered_json f = nlohmann::ordered_json::array();
+  for (const FrameEval& e : r.frames) {
+    nlohmann::ordered_json x = {{"frame", e.frame_id}, {"visible", e.visible}, {"found", e.found}};
+    if (e.visible) {
+      x["tolerance_px"] = e.tolerance_px;
+      if (e.found) {
+        x["error_px"] = e.error_px;
+        x["hit"] = e.hit;
+        if (e.demonstration) x["hit_any"] = e.hit_any;
+      }
+    }
+    f.push_back(x);
+  }
+  j["frames"] = f;
+  return j;
+}
+
+}  // namespace toolframe::motion_tip

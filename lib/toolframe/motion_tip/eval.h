@@ -1,0 +1,69 @@
+// Evaluation of motion-tip detections and tip estimates against truth.json (docs/motion-tip.md,
+// "Evaluation"). Reads truth, so it lives apart from the detector.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "toolframe/core/rigid3.h"
+#include "toolframe/dataset/truth.h"
+#include "toolframe/motion_tip/detector.h"
+
+namespace toolframe::motion_tip {
+
+struct EvalOptions {
+  double min_tolerance_px = 5.0;  // a detection within max(this, the tip's image radius) is a hit
+  // The tip's image radius: sqrt(n / pi) for the n tip-part pixels (label 2) of the frame's label
+  // image within this of the true tip pixel; without a label image, min_tolerance_px.
+  double radius_window_px = 20.0;
+};
+
+struct FrameEval {
+  std::string frame_id, grasp;
+  bool demonstration = false, visible = false, found = false;
+  double error_px = 0;      // strongest candidate to the true tip (found and visible)
+  double tolerance_px = 0;  // max(min_tolerance_px, tip radius)
+  bool hit = false;         // strongest candidate within tolerance
+  bool hit_any = false;     // any candidate within tolerance
+};
+
+struct Stats {
+  int n = 0;
+  double mean = 0, median = 0, p95 = 0, max = 0;
+};
+Stats ComputeStats(std::vector<double> values);
+
+struct GraspEval {
+  std::string grasp;
+  bool usable = false;
+  std::string reason;
+  double tip_error_mm = 0;
+};
+
+struct EvalReport {
+  std::vector<FrameEval> frames;
+  int robot_visible = 0, robot_hits = 0, demo_visible = 0, demo_hits = 0, demo_hits_any = 0;
+  int not_visible = 0, failed = 0;
+  Stats robot_error_px, demo_error_px;  // of the strongest candidate, visible frames where found
+  std::vector<GraspEval> grasps;
+  Stats grasp_error_mm;
+};
+
+// `dataset_dir` resolves the truth's label files. `tools`: per grasp id, the estimated tip in the
+// hand frame (nullopt: not usable, with the reason).
+struct ToolEstimate {
+  std::string grasp;
+  std::optional<Eigen::Vector3d> tip_in_hand_m;
+  std::string reason;
+};
+EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
+                    const std::vector<Detection>& detections, const EvalOptions& options,
+                    const std::vector<ToolEstimate>& tools = {});
+
+nlohmann::ordered_json ReportToJson(const EvalReport& report, const EvalOptions& options);
+
+}  // namespace toolframe::motion_tip

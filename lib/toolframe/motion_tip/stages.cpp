@@ -1,0 +1,431 @@
+#include "toolframe/motion_tip/stages.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace toolframe::motion_tip {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// SSD of the (2r+1)^2 blocks at (xa, ya) in a and (xb, yb) in b, abandoned (returning a value
+// above `cut`) once the partial sum exceeds `cut`. Preconditions: both blocks inside the images.
+int BlockSsd(const cv::Mat1b& a, int xa, int ya, const cv::Mat1b& b, int xb, int yb, int r,
+             int cut) {
+  int sum = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    const uchar* pa = a.ptr<uchar>(ya + dy) + xa - r;
+    const uchar* pb = b.ptr<uchar>(yb + dy) + xb - r;
+    for (int i = 0; i < 2 * r + 1; ++i) {
+      const int d = int(pa[i]) - int(pb[i]);
+      sum += d * d;
+    }
+    if (sum > cut) return sum;
+  }
+  return sum;
+}
+
+Eigen::Vector2d UnitGradient(const EdgeImage& e, int x, int y) {
+  const Eigen::Vector2d g(e.dx(y, x), e.dy(y, x));
+  const double n = g.norm();
+  return n > 0 ? Eigen::Vector2d(g / n) : Eigen::Vector2d::Zero();
+}
+
+}  // namespace
+
+EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options) {
+  EdgeImage e;
+  if (options.blur_sigma_px > 0) {
+    cv::GaussianBlur(grey, e.smoothed, cv::Size(0, 0), options.blur_sigma_px);
+  } else {
+    e.smoothed = grey.clone();
+  }
+  cv::Sobel(e.smoothed, e.dx, CV_16S, 1, 0, 3);
+  cv::Sobel(e.smoothed, e.dy, CV_16S, 0, 1, 3);
+  cv::Canny(e.dx, e.dy, e.edges, options.canny_low, options.canny_high, true);
+  return e;
+}
+
+std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
+                                   const MotionOptions& options, int max_edges) {
+  const int w = a.edges.cols, h = a.edges.rows;
+  const int r = options.patch_radius_px, big_r = options.search_radius_px;
+  std::vector<EdgeMotion> out;
+  if (b.edges.size() != a.edges.size() || w <= 2 * r || h <= 2 * r) return out;
+  // The second frame's edge pixels in cells of 8 px (compressed rows), with their unit gradients.
+  constexpr int kCell = 8;
+  const int gw = (w + kCell - 1) / kCell, gh = (h + kCell - 1) / kCell;
+  struct Edge {
+    std::int16_t x, y;
+    float nx, ny;
+  };
+  std::vector<int> start(static_cast<std::size_t>(gw * gh + 1), 0);
+  for (int y = r; y < h - r; ++y)
+    for (int x = r; x < w - r; ++x)
+      if (b.edges(y, x)) ++start[static_cast<std::size_t>((y / kCell) * gw + x / kCell + 1)];
+  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  std::vector<Edge> cells(static_cast<std::size_t>(start.back()));
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int y = r; y < h - r; ++y) {
+      for (int x = r; x < w - r; ++x) {
+        if (!b.edges(y, x)) continue;
+        const Eigen::Vector2d n = UnitGradient(b, x, y);
+        cells[static_cast<std::size_t>(
+            fill[static_cast<std::size_t>((y / kCell) * gw + x / kCell)]++)] = {
+            static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), static_cast<float>(n.x()),
+            static_cast<float>(n.y())};
+      }
+    }
+  }
+  // The first frame's edge pixels, evenly thinned.
+  std::vector<cv::Point> points;
+  for (int y = r; y < h - r; ++y)
+    for (int x = r; x < w - r; ++x)
+      if (a.edges(y, x)) points.emplace_back(x, y);
+  const std::size_t stride =
+      max_edges > 0
+          ? std::max<std::size_t>(1, (points.size() + static_cast<std::size_t>(max_edges) - 1) /
+                                         static_cast<std::size_t>(max_edges))
+          : 1;
+  const float cos_tol =
+      static_cast<float>(std::cos(options.orientation_tolerance_deg * kPi / 180.0));
+  // exp(-(SSD - best) / (4 noise^2)): a pixel difference of two noisy images has variance
+  // 2 noise^2. Candidates beyond 12 units of that above the best carry no weight (e^-12).
+  const double scale = 4.0 * options.noise_grey * options.noise_grey;
+  const int slack = static_cast<int>(std::ceil(12.0 * scale));
+  struct Match {
+    int dx, dy, ssd;
+  };
+  std::vector<Match> matches;
+  out.reserve(points.size() / stride + 1);
+  for (std::size_t k = 0; k < points.size(); k += stride) {
+    const int x = points[k].x, y = points[k].y;
+    const Eigen::Vector2d na = UnitGradient(a, x, y);
+    if (na.squaredNorm() == 0) continue;
+    matches.clear();
+    int best = std::numeric_limits<int>::max();
+    const int cx0 = std::max(0, (x - big_r) / kCell), cx1 = std::min(gw - 1, (x + big_r) / kCell);
+    const int cy0 = std::max(0, (y - big_r) / kCell), cy1 = std::min(gh - 1, (y + big_r) / kCell);
+    for (int cy = cy0; cy <= cy1; ++cy) {
+      for (int cx = cx0; cx <= cx1; ++cx) {
+        const int c = cy * gw + cx;
+        for (int i = start[static_cast<std::size_t>(c)]; i < start[static_cast<std::size_t>(c + 1)];
+             ++i) {
+          const Edge& e = cells[static_cast<std::size_t>(i)];
+          const int dx = e.x - x, dy = e.y - y;
+          if (std::abs(dx) > big_r || std::abs(dy) > big_r) continue;
+          if (e.nx * static_cast<float>(na.x()) + e.ny * static_cast<float>(na.y()) < cos_tol)
+            continue;
+          const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
+          const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, e.x, e.y, r, cut);
+          if (ssd > cut) continue;
+          matches.push_back({dx, dy, ssd});
+          best = std::min(best, ssd);
+        }
+      }
+    }
+    // Near-zero displacements, edge pixels or not (those already tried are tried again: harmless).
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (x + dx < r || y + dy < r || x + dx >= w - r || y + dy >= h - r) continue;
+        const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
+        const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, x + dx, y + dy, r, cut);
+        if (ssd > cut) continue;
+        matches.push_back({dx, dy, ssd});
+        best = std::min(best, ssd);
+      }
+    }
+    if (matches.empty()) continue;
+    const Match* best_match = &matches[0];
+    for (const Match& m : matches)
+      if (m.ssd < best_match->ssd) best_match = &m;
+    const Eigen::Vector2d d0(best_match->dx, best_match->dy);
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    double total = 0;
+    for (const Match& m : matches) {
+      const double wgt = std::exp(-(m.ssd - best_match->ssd) / scale);
+      if (wgt < 1e-6) continue;
+      const Eigen::Vector2d e = Eigen::Vector2d(m.dx, m.dy) - d0;
+      cov += wgt * e * e.transpose();
+      total += wgt;
+    }
+    EdgeMotion em;
+    em.px = Eigen::Vector2d(x, y);
+    em.normal = na;
+    em.motion_px = d0;
+    // A poor best match (its SSD above what two noisy views of one block give, (2r+1)^2 x
+    // 2 noise^2) is an unreliable one: its covariance grows by that ratio.
+    const double expected =
+        (2 * r + 1) * (2 * r + 1) * 2.0 * options.noise_grey * options.noise_grey;
+    const double inflation =
+        options.inflate_poor_matches ? std::max(1.0, best_match->ssd / expected) : 1.0;
+    em.covariance = inflation * (cov / total + Eigen::Matrix2d::Identity() / 12.0);
+    em.ssd = best_match->ssd;
+    out.push_back(em);
+  }
+  return out;
+}
+
+std::vector<EdgeMotion> TrackEdges(const EdgeImage& a, const EdgeImage& b,
+                                   const MotionOptions& options, int max_edges) {
+  std::vector<EdgeMotion> out;
+  const int w = a.edges.cols, h = a.edges.rows, half = options.lk_window_px / 2;
+  std::vector<cv::Point2f> points;
+  for (int y = half; y < h - half; ++y)
+    for (int x = half; x < w - half; ++x)
+      if (a.edges(y, x)) points.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  if (points.empty() || b.smoothed.size() != a.smoothed.size()) return out;
+  const std::size_t stride =
+      max_edges > 0
+          ? std::max<std::size_t>(1, (points.size() + static_cast<std::size_t>(max_edges) - 1) /
+                                         static_cast<std::size_t>(max_edges))
+          : 1;
+  std::vector<cv::Point2f> thinned;
+  for (std::size_t k = 0; k < points.size(); k += stride) thinned.push_back(points[k]);
+  std::vector<cv::Point2f> moved;
+  std::vector<uchar> status;
+  std::vector<float> error;
+  cv::calcOpticalFlowPyrLK(
+      a.smoothed, b.smoothed, thinned, moved, status, error, cv::Size(2 * half + 1, 2 * half + 1),
+      options.lk_levels,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03));
+  // Structure tensor sums over the window (Sobel 3x3 is 8x the derivative).
+  cv::Mat1f ix, iy, ixx, ixy, iyy;
+  a.dx.convertTo(ix, CV_32F, 1.0 / 8.0);
+  a.dy.convertTo(iy, CV_32F, 1.0 / 8.0);
+  const cv::Size win(2 * half + 1, 2 * half + 1);
+  cv::boxFilter(ix.mul(ix), ixx, CV_32F, win, {-1, -1}, false);
+  cv::boxFilter(ix.mul(iy), ixy, CV_32F, win, {-1, -1}, false);
+  cv::boxFilter(iy.mul(iy), iyy, CV_32F, win, {-1, -1}, false);
+  const double noise2 = 2.0 * options.noise_grey * options.noise_grey;
+  for (std::size_t i = 0; i < thinned.size(); ++i) {
+    if (!status[i]) continue;
+    const int x = static_cast<int>(thinned[i].x), y = static_cast<int>(thinned[i].y);
+    Eigen::Matrix2d g;
+    g << ixx(y, x), ixy(y, x), ixy(y, x), iyy(y, x);
+    if (!(g.determinant() > 1e-9)) continue;
+    EdgeMotion em;
+    em.px = Eigen::Vector2d(x, y);
+    em.normal = UnitGradient(a, x, y);
+    if (em.normal.squaredNorm() == 0) continue;
+    em.motion_px = Eigen::Vector2d(moved[i].x - thinned[i].x, moved[i].y - thinned[i].y);
+    if (em.motion_px.norm() > options.search_radius_px) continue;
+    em.covariance = noise2 * g.inverse() + Eigen::Matrix2d::Identity() / 12.0;
+    em.ssd = 0;
+    out.push_back(em);
+  }
+  return out;
+}
+
+GlobalMotion FitGlobalMotion(const std::vector<EdgeMotion>& edges, const MotionOptions& options) {
+  GlobalMotion best;
+  if (edges.size() < 6) return best;
+  // Centred, scaled coordinates for conditioning: s = (p - c) / k.
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const EdgeMotion& e : edges) c += e.px;
+  c /= static_cast<double>(edges.size());
+  double k = 0;
+  for (const EdgeMotion& e : edges) k += (e.px - c).norm();
+  k = std::max(1.0, k / static_cast<double>(edges.size()));
+  std::vector<Eigen::Matrix2d> info(edges.size());
+  for (std::size_t i = 0; i < edges.size(); ++i) info[i] = edges[i].covariance.inverse();
+  auto residual = [&](const Eigen::Matrix<double, 2, 3>& a, std::size_t i) {
+    const Eigen::Vector3d s((edges[i].px.x() - c.x()) / k, (edges[i].px.y() - c.y()) / k, 1.0);
+    const Eigen::Vector2d e = edges[i].motion_px - a * s;
+    return std::sqrt(std::max(0.0, e.dot(info[i] * e)));
+  };
+  auto solve = [&](const std::vector<double>& weights, Eigen::Matrix<double, 2, 3>* a) {
+    Eigen::Matrix<double, 6, 6> n = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      if (weights[i] <= 0) continue;
+      const Eigen::Vector3d s((edges[i].px.x() - c.x()) / k, (edges[i].px.y() - c.y()) / k, 1.0);
+      Eigen::Matrix<double, 2, 6> j = Eigen::Matrix<double, 2, 6>::Zero();
+      j.block<1, 3>(0, 0) = s.transpose();
+      j.block<1, 3>(1, 3) = s.transpose();
+      n += weights[i] * j.transpose() * info[i] * j;
+      rhs += weights[i] * j.transpose() * info[i] * edges[i].motion_px;
+    }
+    Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(n +
+                                                  1e-9 * Eigen::Matrix<double, 6, 6>::Identity());
+    if (ldlt.info() != Eigen::Success) return false;
+    const Eigen::Matrix<double, 6, 1> x = ldlt.solve(rhs);
+    if (!x.allFinite()) return false;
+    a->row(0) = x.head<3>().transpose();
+    a->row(1) = x.tail<3>().transpose();
+    return true;
+  };
+  const double tc = options.tukey_c;
+  auto refine = [&](Eigen::Matrix<double, 2, 3> a) {
+    std::vector<double> weights(edges.size());
+    for (int it = 0; it < options.affine_iterations; ++it) {
+      for (std::size_t i = 0; i < edges.size(); ++i) {
+        const double u = residual(a, i) / tc;
+        weights[i] = u < 1 ? (1 - u * u) * (1 - u * u) : 0.0;
+      }
+      if (!solve(weights, &a)) break;
+    }
+    int inliers = 0;
+    for (std::size_t i = 0; i < edges.size(); ++i) inliers += residual(a, i) < tc;
+    return std::make_pair(a, inliers);
+  };
+  Eigen::Matrix<double, 2, 3> plain = Eigen::Matrix<double, 2, 3>::Zero();
+  std::vector<Eigen::Matrix<double, 2, 3>> starts = {Eigen::Matrix<double, 2, 3>::Zero()};
+  if (solve(std::vector<double>(edges.size(), 1.0), &plain)) starts.push_back(plain);
+  Eigen::Matrix<double, 2, 3> chosen = Eigen::Matrix<double, 2, 3>::Zero();
+  int most = -1;
+  for (const auto& s : starts) {
+    const auto [a, inliers] = refine(s);
+    if (inliers > most) {
+      most = inliers;
+      chosen = a;
+    }
+  }
+  // Back to pixel coordinates: s = T (u, v, 1).
+  Eigen::Matrix3d t;
+  t << 1 / k, 0, -c.x() / k, 0, 1 / k, -c.y() / k, 0, 0, 1;
+  best.affine = chosen * t;
+  best.inliers = most;
+  return best;
+}
+
+int RecheckAgainstModel(const EdgeImage& a, const EdgeImage& b, const GlobalMotion& global,
+                        const MotionOptions& options, std::vector<EdgeMotion>* edges) {
+  const int w = a.smoothed.cols, h = a.smoothed.rows, r = options.patch_radius_px;
+  const double scale = 4.0 * options.noise_grey * options.noise_grey;
+  int changed = 0;
+  for (EdgeMotion& e : *edges) {
+    const Eigen::Vector2d model = global.affine * Eigen::Vector3d(e.px.x(), e.px.y(), 1);
+    const Eigen::Vector2d off = e.motion_px - model;
+    if (off.dot(e.covariance.ldlt().solve(off)) < 9.0) continue;  // already explained
+    const int x = static_cast<int>(e.px.x()), y = static_cast<int>(e.px.y());
+    const int mx = static_cast<int>(std::lround(model.x())),
+              my = static_cast<int>(std::lround(model.y()));
+    const int cut = e.ssd + static_cast<int>(std::ceil(2.0 * scale));
+    int best = std::numeric_limits<int>::max();
+    Eigen::Vector2d at = Eigen::Vector2d::Zero();
+    for (int dy = my - 1; dy <= my + 1; ++dy) {
+      for (int dx = mx - 1; dx <= mx + 1; ++dx) {
+        if (x + dx < r || y + dy < r || x + dx >= w - r || y + dy >= h - r) continue;
+        const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, x + dx, y + dy, r, cut);
+        if (ssd <= cut && ssd < best) {
+          best = ssd;
+          at = Eigen::Vector2d(dx, dy);
+        }
+      }
+    }
+    if (best <= cut) {
+      e.motion_px = at;
+      ++changed;
+    }
+  }
+  return changed;
+}
+
+std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const GlobalMotion& global,
+                                  const MotionOptions& options) {
+  std::vector<double> w(edges.size());
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const Eigen::Vector2d e =
+        edges[i].motion_px - global.affine * Eigen::Vector3d(edges[i].px.x(), edges[i].px.y(), 1);
+    const double d2 = e.dot(edges[i].covariance.ldlt().solve(e));
+    w[i] = std::min(options.max_weight, std::sqrt(std::max(0.0, d2)));
+  }
+  return w;
+}
+
+std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
+                                      const std::vector<double>& weights, const cv::Size& size,
+                                      const InterestOptions& options, int max_candidates) {
+  const int n_scales = options.scales;
+  std::vector<cv::Mat1f> grids(static_cast<std::size_t>(n_scales));
+  std::vector<double> radius(static_cast<std::size_t>(n_scales)),
+      bin(static_cast<std::size_t>(n_scales));
+  for (int s = 0; s < n_scales; ++s) {
+    const double r = options.min_radius_px * std::pow(std::sqrt(2.0), s);
+    const double b = std::max(1.0, r / 3.0);
+    radius[static_cast<std::size_t>(s)] = r;
+    bin[static_cast<std::size_t>(s)] = b;
+    cv::Mat1f g(static_cast<int>(std::ceil(size.height / b)) + 1,
+                static_cast<int>(std::ceil(size.width / b)) + 1, 0.0f);
+    auto splat = [&](double gx, double gy, double v) {
+      const int x0 = static_cast<int>(std::floor(gx)), y0 = static_cast<int>(std::floor(gy));
+      const double fx = gx - x0, fy = gy - y0;
+      const double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+      const int xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
+      for (int q = 0; q < 4; ++q)
+        if (xs[q] >= 0 && ys[q] >= 0 && xs[q] < g.cols && ys[q] < g.rows)
+          g(ys[q], xs[q]) += static_cast<float>(v * wt[q]);
+    };
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      // Edges that move with the global model (within 2 sigma) do not vote.
+      if (weights[i] <= 2.0) continue;
+      const double v = std::pow(weights[i] - 2.0, options.weight_power);
+      for (const double side : {1.0, -1.0}) {
+        const Eigen::Vector2d c = edges[i].px + side * r * edges[i].normal;
+        splat(c.x() / b - 0.5, c.y() / b - 0.5, v);
+      }
+    }
+    cv::GaussianBlur(g, g, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+    g *= static_cast<float>(1.0 / r);
+    grids[static_cast<std::size_t>(s)] = g;
+  }
+  auto sample = [&](int s, const Eigen::Vector2d& px) {
+    const cv::Mat1f& g = grids[static_cast<std::size_t>(s)];
+    const double b = bin[static_cast<std::size_t>(s)];
+    const int x = static_cast<int>(std::floor(px.x() / b)),
+              y = static_cast<int>(std::floor(px.y() / b));
+    if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) return 0.0f;
+    return g(y, x);
+  };
+  std::vector<Candidate> found;
+  for (int s = 0; s < n_scales; ++s) {
+    const cv::Mat1f& g = grids[static_cast<std::size_t>(s)];
+    const double b = bin[static_cast<std::size_t>(s)];
+    for (int y = 1; y + 1 < g.rows; ++y) {
+      for (int x = 1; x + 1 < g.cols; ++x) {
+        const float v = g(y, x);
+        if (v < options.min_response) continue;
+        bool peak = true;
+        for (int dy = -1; dy <= 1 && peak; ++dy)
+          for (int dx = -1; dx <= 1 && peak; ++dx)
+            if ((dx || dy) && (g(y + dy, x + dx) > v ||
+                               (g(y + dy, x + dx) == v && (dy < 0 || (dy == 0 && dx < 0)))))
+              peak = false;
+        if (!peak) continue;
+        // Sub-bin position: the centroid of the 3x3 neighbourhood.
+        double sw = 0, sx = 0, sy = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const double q = g(y + dy, x + dx);
+            sw += q;
+            sx += q * dx;
+            sy += q * dy;
+          }
+        const Eigen::Vector2d px((x + sx / sw + 0.5) * b, (y + sy / sw + 0.5) * b);
+        if ((s > 0 && sample(s - 1, px) > v) || (s + 1 < n_scales && sample(s + 1, px) > v))
+          continue;
+        found.push_back({px, radius[static_cast<std::size_t>(s)], v});
+      }
+    }
+  }
+  std::sort(found.begin(), found.end(),
+            [](const Candidate& p, const Candidate& q) { return p.response > q.response; });
+  std::vector<Candidate> kept;
+  for (const Candidate& c : found) {
+    if (static_cast<int>(kept.size()) >= max_candidates) break;
+    bool near = false;
+    for (const Candidate& k : kept)
+      if ((k.px - c.px).norm() < std::max(k.scale_px, c.scale_px)) near = true;
+    if (!near) kept.push_back(c);
+  }
+  return kept;
+}
+
+}  // namespace toolframe::motion_tip

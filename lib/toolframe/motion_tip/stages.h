@@ -1,0 +1,79 @@
+// The stages of paper 2's tip detector (sec. III-A), each a function of images or edge lists so
+// that it can be tested alone. OpenCV types: include only in the detector and tests.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "toolframe/motion_tip/detector.h"
+
+namespace toolframe::motion_tip {
+
+// A frame ready for matching: the smoothed grey image, its Canny edges and Sobel gradients.
+struct EdgeImage {
+  cv::Mat1b smoothed;
+  cv::Mat1b edges;  // 255 on edge pixels
+  cv::Mat1s dx, dy;
+};
+EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options);
+
+// One edge pixel of the first frame and its motion to the second.
+struct EdgeMotion {
+  Eigen::Vector2d px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d normal = Eigen::Vector2d::UnitX();    // unit image gradient at px
+  Eigen::Vector2d motion_px = Eigen::Vector2d::Zero();  // the best block match's displacement
+  // The matching error's spread around the best match: the candidates' displacements weighted by
+  // their likelihood exp(-(SSD - SSD_best) / (4 noise^2)), about the best one, plus 1/12 px^2 of
+  // quantisation. Elongated along an edge (the aperture problem), tight at corners and ends.
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();
+  int ssd = 0;  // the best match's SSD
+};
+
+// Block matching of the first frame's edge pixels (evenly thinned to `max_edges`) against the
+// second frame: every edge pixel of the second frame within the search radius whose orientation
+// (mod pi) agrees is a candidate; the SSD of the (2r+1)^2 blocks of the smoothed images scores it.
+// The displacements within 1 px of zero are candidates too, edge or not: a faint texture edge that
+// flickers between frames is matched where it was, not to the next similar edge.
+// Edge pixels closer than the block's radius to the border, or without a candidate, are skipped.
+std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
+                                   const MotionOptions& options, int max_edges);
+
+// Pyramidal Lucas-Kanade (cv::calcOpticalFlowPyrLK) at the same evenly thinned edge pixels; the
+// covariance 2 noise^2 G^-1 from the structure tensor G of the window (the aperture problem), plus
+// 1/12 px^2. Points LK loses are skipped.
+std::vector<EdgeMotion> TrackEdges(const EdgeImage& a, const EdgeImage& b,
+                                   const MotionOptions& options, int max_edges);
+
+// The global motion v = A (u, v, 1)^T fitted to all edge motions, each weighted by its inverse
+// covariance, reweighted with Tukey's biweight on the Mahalanobis distance so that the moving
+// tool does not drag it. Started from both "no motion" and the plain weighted fit, keeping the
+// start that explains more edges.
+struct GlobalMotion {
+  Eigen::Matrix<double, 2, 3> affine = Eigen::Matrix<double, 2, 3>::Zero();
+  int inliers = 0;  // edges within tukey_c of the model
+};
+GlobalMotion FitGlobalMotion(const std::vector<EdgeMotion>& edges, const MotionOptions& options);
+
+// Edges that look moving are matched again at the global model's displacement (within 1 px):
+// where that block matches as well as the best one did (within 2 units of the likelihood), the
+// model explains the edge and its motion becomes the model's. Returns how many changed.
+int RecheckAgainstModel(const EdgeImage& a, const EdgeImage& b, const GlobalMotion& global,
+                        const MotionOptions& options, std::vector<EdgeMotion>* edges);
+
+// Each edge's Mahalanobis distance between its motion and the global model's, capped at
+// max_weight: the motion-weighted edge map.
+std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const GlobalMotion& global,
+                                  const MotionOptions& options);
+
+// The multiscale interest operator (docs/motion-tip.md): at each scale r, every weighted edge pixel
+// votes with weight max(0, w - 2) at the two points r away along its normal (the centres of the
+// two circles of radius r it is tangent to); votes are splatted into bins of max(1, r/3) px,
+// blurred by one bin, and divided by r, so that an end of any radius scores the same. Candidates
+// are local maxima over position and scale, strongest first, none within the radius of a
+// stronger one, at most `max_candidates`.
+std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
+                                      const std::vector<double>& weights, const cv::Size& size,
+                                      const InterestOptions& options, int max_candidates);
+
+}  // namespace toolframe::motion_tip

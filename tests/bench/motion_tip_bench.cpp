@@ -1,0 +1,62 @@
+// The motion-tip detector's per-frame cost on the embedded demo sequence (640x480), one thread,
+// with the per-stage split as counters: `toolframe_motion_tip_bench` (scripts/bench.sh).
+#include <benchmark/benchmark.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "toolframe/dataset/dataset.h"
+#include "toolframe/dataset/images.h"
+#include "toolframe/motion_tip/stages.h"
+
+namespace {
+
+using namespace toolframe;  // NOLINT(google-build-using-namespace): a benchmark file
+
+void BM_MotionTipFrame(benchmark::State& state) {
+  const dataset::Dataset data = dataset::Dataset::Open(std::filesystem::path(TOOLFRAME_SOURCE_DIR) /
+                                                       "datasets" / "motion-drill-demo");
+  std::vector<cv::Mat1b> frames;
+  for (std::size_t i = 0; i < 8; ++i)
+    frames.push_back(dataset::LoadImage(data, data.frame(i), "image", cv::IMREAD_GRAYSCALE));
+  motion_tip::DetectorOptions o;
+  o.motion.method = state.range(0) == 0 ? "block" : "lk";
+  double edges = 0, motion = 0, affine = 0, interest = 0;
+  std::size_t k = 0;
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  for (auto _ : state) {
+    const cv::Mat1b& a = frames[k % 7];
+    const cv::Mat1b& b = frames[k % 7 + 1];
+    ++k;
+    const auto t0 = Clock::now();
+    const motion_tip::EdgeImage ea = motion_tip::PrepareEdges(a, o.edges);
+    const motion_tip::EdgeImage eb = motion_tip::PrepareEdges(b, o.edges);
+    const auto t1 = Clock::now();
+    std::vector<motion_tip::EdgeMotion> m =
+        o.motion.method == "lk" ? motion_tip::TrackEdges(ea, eb, o.motion, o.edges.max_edges)
+                                : motion_tip::MatchEdges(ea, eb, o.motion, o.edges.max_edges);
+    const auto t2 = Clock::now();
+    const motion_tip::GlobalMotion g = motion_tip::FitGlobalMotion(m, o.motion);
+    if (o.motion.method == "block") motion_tip::RecheckAgainstModel(ea, eb, g, o.motion, &m);
+    const std::vector<double> w = motion_tip::MotionWeights(m, g, o.motion);
+    const auto t3 = Clock::now();
+    benchmark::DoNotOptimize(motion_tip::InterestPoints(m, w, a.size(), o.interest, 1));
+    const auto t4 = Clock::now();
+    edges += ms(t0, t1);
+    motion += ms(t1, t2);
+    affine += ms(t2, t3);
+    interest += ms(t3, t4);
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["edges_ms"] = edges / n;
+  state.counters["motion_ms"] = motion / n;
+  state.counters["affine_weights_ms"] = affine / n;
+  state.counters["interest_ms"] = interest / n;
+}
+BENCHMARK(BM_MotionTipFrame)->Arg(0)->Arg(1)->ArgName("lk")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,140 @@
+// The stages of the motion-tip detector on synthetic images and edge lists with known answers.
+#include "toolframe/motion_tip/stages.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+namespace toolframe::motion_tip {
+namespace {
+
+// A static textured background (seeded noise, smoothed) with a bright bar pasted at `offset`.
+cv::Mat1b Scene(const cv::Point& offset, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> grey(60, 120);
+  cv::Mat1b small(24, 32);
+  for (uchar& v : small) v = static_cast<uchar>(grey(rng));
+  cv::Mat1b img;
+  cv::resize(small, img, cv::Size(320, 240), 0, 0, cv::INTER_CUBIC);
+  cv::rectangle(img, cv::Rect(100 + offset.x, 80 + offset.y, 60, 14), cv::Scalar(230), cv::FILLED);
+  cv::circle(img, cv::Point(160 + offset.x, 87 + offset.y), 7, cv::Scalar(230), cv::FILLED);
+  return img;
+}
+
+TEST(MotionTipStages, BlockMatchingFindsTheBarsMotionAndTheStaticBackground) {
+  const cv::Mat1b a = Scene({0, 0}, 7), b = Scene({6, 3}, 7);
+  const EdgeImage ea = PrepareEdges(a, EdgeOptions{}), eb = PrepareEdges(b, EdgeOptions{});
+  MotionOptions o;
+  for (const char* method : {"block", "lk"}) {
+    o.method = method;
+    const std::vector<EdgeMotion> m =
+        o.method == "lk" ? TrackEdges(ea, eb, o, 100000) : MatchEdges(ea, eb, o, 100000);
+    ASSERT_GT(m.size(), 50u) << method;
+    int bar = 0, bar_ok = 0;
+    for (const EdgeMotion& e : m) {
+      // Edge pixels on the bar's outline (its bright pixels are at x 100..167, y 80..94).
+      const bool on_bar = a(static_cast<int>(e.px.y()), static_cast<int>(e.px.x())) > 200 ||
+                          (e.px.x() > 98 && e.px.x() < 170 && e.px.y() > 78 && e.px.y() < 96);
+      if (!on_bar) continue;
+      ++bar;
+      // The normal component of the motion is what an edge measures (the aperture problem);
+      // within 1.5 px of the truth's (a pixel of quantisation plus the block's smoothing).
+      const double normal = e.motion_px.dot(e.normal), truth = Eigen::Vector2d(6, 3).dot(e.normal);
+      bar_ok += std::abs(normal - truth) < 1.5;
+    }
+    ASSERT_GT(bar, 20) << method;
+    EXPECT_GT(bar_ok, 0.8 * bar) << method;  // most, not all: corners near the background blur
+  }
+}
+
+TEST(MotionTipStages, CovarianceIsElongatedAlongAStraightEdge) {
+  cv::Mat1b a(120, 120, uchar(60)), b(120, 120, uchar(60));
+  a(cv::Rect(60, 0, 60, 120)).setTo(200);  // one vertical edge, no texture along it
+  b(cv::Rect(62, 0, 58, 120)).setTo(200);
+  const EdgeImage ea = PrepareEdges(a, EdgeOptions{}), eb = PrepareEdges(b, EdgeOptions{});
+  const std::vector<EdgeMotion> m = MatchEdges(ea, eb, MotionOptions{}, 100000);
+  ASSERT_FALSE(m.empty());
+  int elongated = 0, right = 0;
+  for (const EdgeMotion& e : m) {
+    if (e.px.y() < 30 || e.px.y() > 90) continue;
+    elongated += e.covariance(1, 1) > 10 * e.covariance(0, 0);  // along y: unknown
+    right += std::abs(e.motion_px.x() - 2) < 0.5;               // across: measured
+  }
+  EXPECT_GT(elongated, 40);
+  EXPECT_GT(right, 40);
+}
+
+TEST(MotionTipStages, GlobalAffineIgnoresTheMovingTool) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 640), v(0, 480), n(-0.3, 0.3);
+  Eigen::Matrix<double, 2, 3> truth;
+  truth << 0.01, -0.02, 1.5, 0.015, 0.005, -0.8;
+  std::vector<EdgeMotion> edges;
+  for (int i = 0; i < 2000; ++i) {
+    EdgeMotion e;
+    e.px = {u(rng), v(rng)};
+    e.covariance = Eigen::Matrix2d::Identity() * 0.1;
+    e.motion_px = truth * Eigen::Vector3d(e.px.x(), e.px.y(), 1) + Eigen::Vector2d(n(rng), n(rng));
+    // 35 % of the edges on a tool moving 12 px to the right.
+    if (i % 20 < 7) e.motion_px += Eigen::Vector2d(12, 0);
+    edges.push_back(e);
+  }
+  const GlobalMotion g = FitGlobalMotion(edges, MotionOptions{});
+  // The model's motion at the image's corners within 0.1 px (the noise is +-0.3 px uniform over
+  // 1300 inliers: the fit's error is two orders smaller; 0.1 leaves room for Tukey's bias).
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(640, 0, 1),
+                                   Eigen::Vector3d(0, 480, 1), Eigen::Vector3d(640, 480, 1)}) {
+    EXPECT_LT((g.affine * p - truth * p).norm(), 0.1);
+  }
+  EXPECT_GT(g.inliers, 1250);
+  const std::vector<double> w = MotionWeights(edges, g, MotionOptions{});
+  EXPECT_GT(w[0], 20.0);  // a tool edge: 12 px / sqrt(0.1) = 38 sigma
+  EXPECT_LT(w[10], 3.0);  // a background edge
+}
+
+TEST(MotionTipStages, InterestOperatorFindsTheRoundEndAtItsScale) {
+  // A bar of half-width 8 px ending in a semicircle centred at (200, 150), its edges moving
+  // (weight 20), the rest of the scene still (weight 0): the end is the strongest candidate.
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  auto add = [&](const Eigen::Vector2d& p, const Eigen::Vector2d& n, double weight) {
+    EdgeMotion e;
+    e.px = p;
+    e.normal = n.normalized();
+    edges.push_back(e);
+    w.push_back(weight);
+  };
+  for (int x = 100; x <= 200; ++x) {
+    add({x, 142}, {0, -1}, 20);
+    add({x, 158}, {0, 1}, 20);
+  }
+  for (int k = 0; k <= 25; ++k) {
+    const double t = -M_PI / 2 + M_PI * k / 25.0;
+    add({200 + 8 * std::cos(t), 150 + 8 * std::sin(t)}, {std::cos(t), std::sin(t)}, 20);
+  }
+  for (int x = 0; x < 300; x += 2) add({x, 300}, {0, 1}, 0);  // a still edge does not vote
+  const std::vector<Candidate> c =
+      InterestPoints(edges, w, cv::Size(400, 400), InterestOptions{}, 5);
+  ASSERT_FALSE(c.empty());
+  // Within 3 px of the end's centre (a bin of r/3 = 2.8 px at the 8.5 px scale) and at the scale
+  // nearest 8 px (scales are sqrt(2) apart: 6.0, 8.5, 12).
+  EXPECT_LT((c[0].px - Eigen::Vector2d(200, 150)).norm(), 3.0) << c[0].px.transpose();
+  EXPECT_NEAR(c[0].scale_px, 8.5, 0.1);
+  for (std::size_t i = 1; i < c.size(); ++i) EXPECT_LE(c[i].response, c[0].response);
+}
+
+TEST(MotionTipStages, NoMotionNoCandidate) {
+  const cv::Mat1b a = Scene({0, 0}, 3);
+  const EdgeImage e = PrepareEdges(a, EdgeOptions{});
+  std::vector<EdgeMotion> m = MatchEdges(e, e, MotionOptions{}, 100000);
+  ASSERT_FALSE(m.empty());
+  for (const EdgeMotion& x : m) EXPECT_EQ(x.motion_px, Eigen::Vector2d::Zero());
+  const GlobalMotion g = FitGlobalMotion(m, MotionOptions{});
+  const std::vector<double> w = MotionWeights(m, g, MotionOptions{});
+  EXPECT_TRUE(InterestPoints(m, w, a.size(), InterestOptions{}, 10).empty());
+}
+
+}  // namespace
+}  // namespace toolframe::motion_tip
