@@ -1,7 +1,7 @@
 # Every third-party dependency is found here, once. Modules link the imported targets.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d video videoio)
 # PCL only for PCD reading (pcl_io); its headers stay inside dataset/cloud.cpp.
 find_package(PCL 1.12 REQUIRED COMPONENTS common io)
 # Ceres for the maximum-likelihood tip (tip_estimation); its headers stay in that module's .cpp.

@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --preset release >/dev/null
 benches=(toolframe_dataset_bench toolframe_pivot_bench toolframe_formats_bench toolframe_render_bench toolframe_synth_bench
-         toolframe_stereo_tip_bench)
+         toolframe_stereo_tip_bench toolframe_motion_tip_bench toolframe_tip_estimation_bench)
 cmake --build --preset release -j "$(nproc)" --target "${benches[@]}"
 for bench in "${benches[@]}"; do
   echo "== $bench"

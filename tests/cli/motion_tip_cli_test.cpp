@@ -4,6 +4,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "cli/run_cli.h"
 #include "common/test_util.h"
@@ -100,6 +101,46 @@ TEST(MotionTipCli, BadOptionsExitTwo) {
   r = RunArgs({"motion-tip", "--dataset", (tmp.path() / "none").string(), "--out", out});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("none"));
+}
+
+TEST(FromVideoCli, WritesAValidDatasetOrNothing) {
+  TempDir tmp;
+  const fs::path video = tmp.path() / "v.avi";
+  {
+    // OpenCV's own MJPEG-in-AVI writer (no codec library needed).
+    cv::VideoWriter w(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+                      cv::Size(64, 48));
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 5; ++i) {
+      cv::Mat f(48, 64, CV_8UC3, cv::Scalar(40, 40, 40));
+      cv::circle(f, cv::Point(10 + 8 * i, 24), 5, cv::Scalar(220, 220, 220), cv::FILLED);
+      w.write(f);
+    }
+  }
+  const std::string out = (tmp.path() / "d").string();
+  auto r =
+      RunArgs({"dataset", "from-video", "--video", video.string(), "--out", out, "--every", "2"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("3 frames of 64x48"));
+  r = RunArgs({"dataset", "validate", out});
+  EXPECT_EQ(r.code, kExitOk) << r.out << r.err;
+  const nlohmann::json m = toolframe::testing::ReadJson(fs::path(out) / "dataset.json");
+  EXPECT_EQ(m["frames"].size(), 3u);
+  EXPECT_TRUE(m["frames"][0]["demonstration"].get<bool>());
+  // The folder exists now and is not empty: refused, nothing touched.
+  r = RunArgs({"dataset", "from-video", "--video", video.string(), "--out", out});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("not an empty folder"));
+  // Not a video.
+  toolframe::testing::WriteText(tmp.path() / "x.avi", "not a video");
+  r = RunArgs({"dataset", "from-video", "--video", (tmp.path() / "x.avi").string(), "--out",
+               (tmp.path() / "e").string()});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_FALSE(fs::exists(tmp.path() / "e"));
+  r = RunArgs({"dataset", "from-video", "--video", (tmp.path() / "none.avi").string(), "--out",
+               (tmp.path() / "e").string()});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("none.avi"));
 }
 
 }  // namespace

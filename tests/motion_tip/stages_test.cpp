@@ -115,13 +115,26 @@ TEST(MotionTipStages, InterestOperatorFindsTheRoundEndAtItsScale) {
     add({200 + 8 * std::cos(t), 150 + 8 * std::sin(t)}, {std::cos(t), std::sin(t)}, 20);
   }
   for (int x = 0; x < 300; x += 2) add({x, 300}, {0, 1}, 0);  // a still edge does not vote
+  // The raw operator (end_power 0, the paper's): the end's centre within 3 px of (200, 150) (a bin
+  // of r/3 = 2.8 px at the 8.5 px scale), at the scale nearest 8 px (scales are sqrt(2) apart:
+  // 6.0, 8.5, 12); the ridge between the sides responds too, but less (Fig. 5 of paper 2).
+  InterestOptions raw;
+  raw.end_power = 0;
+  const std::vector<Candidate> r = InterestPoints(edges, w, cv::Size(400, 400), raw, 5);
+  ASSERT_GE(r.size(), 2u);
+  EXPECT_LT((r[0].centre_px - Eigen::Vector2d(200, 150)).norm(), 3.0) << r[0].centre_px.transpose();
+  EXPECT_NEAR(r[0].scale_px, 8.5, 0.1);
+  EXPECT_LT(r[1].response, 0.6 * r[0].response);
+  // Its apex: r toward the arc's side, within 3 px of the end's point (208, 150).
+  EXPECT_LT((r[0].px - Eigen::Vector2d(208, 150)).norm(), 3.0) << r[0].px.transpose();
+  // With the end weighting (the default) the ridge is gone: every other candidate is under a
+  // sixth of the end's; the end's apex within 4 px of (208, 150) (found at the 6 px scale, whose
+  // 2 px bins and the arc's one-sided votes place it a little off).
   const std::vector<Candidate> c =
       InterestPoints(edges, w, cv::Size(400, 400), InterestOptions{}, 5);
   ASSERT_FALSE(c.empty());
-  // Within 3 px of the end's centre (a bin of r/3 = 2.8 px at the 8.5 px scale) and at the scale
-  // nearest 8 px (scales are sqrt(2) apart: 6.0, 8.5, 12).
-  EXPECT_LT((c[0].px - Eigen::Vector2d(200, 150)).norm(), 3.0) << c[0].px.transpose();
-  EXPECT_NEAR(c[0].scale_px, 8.5, 0.1);
+  EXPECT_LT((c[0].px - Eigen::Vector2d(208, 150)).norm(), 4.0) << c[0].px.transpose();
+  for (std::size_t i = 1; i < c.size(); ++i) EXPECT_LT(c[i].response, c[0].response / 6);
   for (std::size_t i = 1; i < c.size(); ++i) EXPECT_LE(c[i].response, c[0].response);
 }
 

@@ -10,6 +10,7 @@
 #include "toolframe/cli/pivot_command.h"
 #include "toolframe/cli/stereo_tip_command.h"
 #include "toolframe/cli/synth_command.h"
+#include "toolframe/cli/video_command.h"
 #include "toolframe/core/version.h"
 #include "toolframe/formats/formats.h"
 
@@ -59,6 +60,20 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       dataset->add_subcommand("info", "Summarise a dataset: sensors, frames, grasps");
   AddDatasetArgument(info_cmd, &info.dataset_dir);
   info_cmd->add_flag("--json", info.json, "Print the summary as JSON");
+
+  FromVideoOptions from_video;
+  CLI::App* from_video_cmd = dataset->add_subcommand(
+      "from-video", "A video as a mono dataset of demonstration frames (no hand pose)");
+  from_video_cmd->add_option("--video", from_video.video, "Video file (any OpenCV reads)")
+      ->required();
+  from_video_cmd->add_option("--out", from_video.out_dir, "New (or empty) dataset folder")
+      ->required();
+  from_video_cmd->add_option("--calibration", from_video.calibration,
+                             "Mono calibration YAML (default: nominal, f = image width)");
+  from_video_cmd->add_option("--every", from_video.every, "Keep every N-th frame");
+  from_video_cmd->add_option("--max-frames", from_video.max_frames, "At most this many (0: all)");
+  from_video_cmd->add_option("--jpeg-quality", from_video.jpeg_quality, "JPEG quality, 1..100");
+  from_video_cmd->add_option("--name", from_video.name, "The dataset's name (default: file stem)");
 
   // tool validate / show
   CLI::App* tool = app.add_subcommand("tool", "Check and show tool files (tool.json)");
@@ -292,6 +307,18 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Cap of an edge's motion weight (Mahalanobis distance)");
   motion_tip_detect_cmd->add_option("--weight-power", mo.interest.weight_power,
                                     "Interest operator: votes carry (weight - 2)^power");
+  motion_tip_detect_cmd->add_flag("--speed-votes", mo.interest.speed_votes,
+                                  "Interest operator: votes carry the edge's residual speed");
+  motion_tip_detect_cmd->add_option(
+      "--hand-exclusion-m", mo.hand_exclusion_radius_m,
+      "Drop robot-frame candidates in this sphere around the hand (0: off)");
+  motion_tip_detect_cmd->add_option(
+      "--end-power", mo.interest.end_power,
+      "Interest operator: weight of the voters' spread of normals (0: off)");
+  motion_tip_detect_cmd->add_option("--affine-iterations", mo.motion.affine_iterations,
+                                    "Global model: reweighting iterations");
+  motion_tip_detect_cmd->add_option("--bins-per-radius", mo.interest.bins_per_radius,
+                                    "Interest operator: vote bins of max(1, r / this) px");
   motion_tip_detect_cmd->add_option("--debug-dir", mo.debug_dir,
                                     "Write each frame's motion-weighted edge map (PNG) there");
   motion_tip_detect_cmd->add_option(
@@ -313,6 +340,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Refuse an estimate when the hand turns less than this");
   motion_tip_detect_cmd->add_option("--min-observations", motion_tip_options.min_observations,
                                     "Refuse an estimate from fewer detections");
+  motion_tip_detect_cmd->add_option("--detections", motion_tip_options.detections_file,
+                                    "Estimate from this detections.jsonl instead of detecting");
   motion_tip_detect_cmd->add_flag("--nelder-mead", motion_tip_options.nelder_mead,
                                   "Solve with the reference Nelder-Mead instead of Ceres");
 
@@ -524,6 +553,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       return RunStereoTip(stereo_tip_options, out, err);
     }
     if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);
+    if (from_video_cmd->parsed()) return RunFromVideo(from_video, out, err);
     if (motion_tip_detect_cmd->parsed()) {
       if (mt_sigma_t_opt->count() > 0) motion_tip_options.sigma_t_px = mt_sigma_t;
       if (mt_sigma_f_opt->count() > 0) motion_tip_options.sigma_f_px = mt_sigma_f;

@@ -112,7 +112,28 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
         << "\n";
     return kExitBadInput;
   }
-  const std::vector<Detection> detections = motion_tip::DetectAll(*data, options.detector);
+  std::vector<Detection> detections;
+  if (options.detections_file.empty()) {
+    detections = motion_tip::DetectAll(*data, options.detector);
+  } else {
+    try {
+      detections = motion_tip::ReadDetections(options.detections_file);
+      std::map<std::string, std::size_t> index;
+      for (const dataset::Frame& f : data->frames()) index[f.id] = f.index;
+      for (Detection& d : detections) {
+        const auto it = index.find(d.frame_id);
+        if (it == index.end()) {
+          throw InputError(options.detections_file, "frame \"" + d.frame_id + "\"",
+                           "not a frame of the dataset (detections of another dataset?)");
+        }
+        d.frame_index = it->second;
+        d.demonstration = data->frame(it->second).demonstration;
+      }
+    } catch (const InputError& e) {
+      err << "error: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+  }
   if (detections.empty()) {
     err << "error: " << data->manifest_path().string() << ": no frame of a mono or stereo camera\n";
     return kExitBadInput;
@@ -209,7 +230,8 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
     summary.push_back(g);
   }
   try {
-    motion_tip::WriteDetections(fs::path(options.out_dir) / "detections.jsonl", detections);
+    if (options.detections_file.empty())
+      motion_tip::WriteDetections(fs::path(options.out_dir) / "detections.jsonl", detections);
     if (!file.tools.empty()) tool::WriteToolFile(fs::path(options.out_dir) / "tool.json", file);
   } catch (const std::exception& e) {
     err << "error: " << e.what() << "\n";

@@ -22,6 +22,9 @@ struct MotionTipCommandOptions {
   double min_rotation_spread_deg = 10.0;
   int min_observations = 6;
   bool nelder_mead = false;  // the reference solver instead of Ceres
+  // Non-empty: estimate from these detections (a detections.jsonl of this dataset) instead of
+  // detecting again; --out then gets tool.json only.
+  std::string detections_file;
 };
 
 // Exit codes: kExitOk when at least one grasp has a usable tip (or the dataset has only

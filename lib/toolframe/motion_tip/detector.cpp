@@ -4,11 +4,14 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <thread>
 
+#include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/dataset/images.h"
 #include "toolframe/motion_tip/stages.h"
@@ -25,6 +28,12 @@ double Ms(Clock::time_point a, Clock::time_point b) {
 // The image role of a camera sensor's frames: "image" (mono) or "left" (stereo).
 const char* Role(dataset::SensorType type) {
   return type == dataset::SensorType::kStereo ? "left" : "image";
+}
+
+const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame) {
+  return data.manifest().SensorOf(frame).type == dataset::SensorType::kStereo
+             ? data.StereoCalibrationOf(frame.sensor).left
+             : data.MonoCalibrationOf(frame.sensor);
 }
 
 cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame) {
@@ -97,6 +106,15 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
                       static_cast<uchar>(255 * v));
       }
       std::filesystem::create_directories(o.debug_dir);
+      std::string csv = "u,v,du,dv,weight,cxx,cxy,cyy\n";
+      for (std::size_t i = 0; i < motions.size(); ++i) {
+        const EdgeMotion& m = motions[i];
+        csv += std::to_string(m.px.x()) + "," + std::to_string(m.px.y()) + "," +
+               std::to_string(m.motion_px.x()) + "," + std::to_string(m.motion_px.y()) + "," +
+               std::to_string(weights[i]) + "," + std::to_string(m.covariance(0, 0)) + "," +
+               std::to_string(m.covariance(0, 1)) + "," + std::to_string(m.covariance(1, 1)) + "\n";
+      }
+      WriteFileAtomic(std::filesystem::path(o.debug_dir) / (frame.id + "_edges.csv"), csv);
       cv::imwrite((std::filesystem::path(o.debug_dir) / (frame.id + "_weights.png")).string(),
                   canvas);
     }
@@ -105,9 +123,34 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     t2 = Clock::now();
     d.times.weighting = Ms(t, t2);
     t = t2;
+    const bool exclude =
+        !frame.demonstration && frame.has_hand_pose && o.hand_exclusion_radius_m > 0;
+    const int keep = frame.demonstration ? o.demonstration_candidates : o.robot_candidates;
     d.candidates =
-        InterestPoints(motions, weights, a.size(), o.interest,
-                       frame.demonstration ? o.demonstration_candidates : o.robot_candidates);
+        InterestPoints(motions, weights, a.size(), o.interest, exclude ? keep + 50 : keep);
+    if (exclude) {
+      // The capsule's image: a candidate is inside when its ray passes within the radius of the
+      // segment (the closest approach of two lines, the segment's parameter clamped).
+      const camera::PinholeCamera& cam = CameraOf(data, frame);
+      const Eigen::Vector3d p0 = frame.camera_from_hand * o.hand_exclusion_from_m;
+      const Eigen::Vector3d p1 = frame.camera_from_hand * o.hand_exclusion_to_m;
+      std::vector<Candidate> kept;
+      for (const Candidate& k : d.candidates) {
+        if (static_cast<int>(kept.size()) >= keep) break;
+        const std::optional<Eigen::Vector2d> n = cam.NormalizedFromPixel(k.px);
+        if (!n) continue;
+        const Eigen::Vector3d ray = Eigen::Vector3d(n->x(), n->y(), 1).normalized();
+        // Sample the segment finely (20 steps): the distance of each point to the ray.
+        double nearest = std::numeric_limits<double>::infinity();
+        for (int s = 0; s <= 20; ++s) {
+          const Eigen::Vector3d q = p0 + (p1 - p0) * (s / 20.0);
+          const double along = std::max(0.0, q.dot(ray));
+          nearest = std::min(nearest, (q - along * ray).norm());
+        }
+        if (nearest >= o.hand_exclusion_radius_m) kept.push_back(k);
+      }
+      d.candidates = kept;
+    }
     t2 = Clock::now();
     d.times.interest = Ms(t, t2);
     if (d.candidates.empty()) {
@@ -160,6 +203,9 @@ std::string DetectorOptions::Problem() const {
   if (interest.scales < 1 || interest.scales > 20) return "--scales: must be in 1..20";
   if (robot_candidates < 1 || demonstration_candidates < 1) return "--candidates: must be >= 1";
   if (threads < 0) return "--threads: must be >= 0";
+  if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
+      !hand_exclusion_to_m.allFinite())
+    return "--hand-exclusion-m: must be >= 0";
   return "";
 }
 

@@ -43,16 +43,29 @@ struct MotionOptions {
 };
 
 struct InterestOptions {
-  double min_radius_px = 3.0;  // smallest scale (circle radius), px
-  int scales = 9;              // radii min_radius * sqrt(2)^s
-  double min_response = 1.0;   // candidates weaker than this are dropped (normalised units)
-  double weight_power = 1.0;   // each vote carries (weight - 2)^power
+  double min_radius_px = 3.0;    // smallest scale (circle radius), px
+  int scales = 9;                // radii min_radius * sqrt(2)^s
+  double bins_per_radius = 3.0;  // vote bins of max(1, r / this) px, blurred by one bin
+  double min_response = 0.2;     // candidates weaker than this are dropped (normalised units)
+  double weight_power = 1.0;     // each vote carries (weight - 2)^power
+  bool speed_votes = false;      // votes carry the residual speed^power (edges with weight > 3)
+  // Each bin's votes times (1 - |resultant of the voters' doubled normal angles| / votes)^power:
+  // the ends of a structure (normals spread over an arc) kept, the ridge between a bar's two
+  // parallel sides suppressed. 0: the paper's raw operator (docs/motion-tip.md).
+  double end_power = 0.5;
 };
 
 struct DetectorOptions {
   EdgeOptions edges;
   MotionOptions motion;
   InterestOptions interest;
+  // The robot's own hand and wrist, where a robot frame's candidates are dropped: a capsule in the
+  // hand frame (radius 0: off). The default covers a parallel gripper's palm and fingers and the
+  // wrist behind them: 8 cm around the segment from 20 cm behind the flange to 4 cm out of it; set
+  // it to your robot. Demonstration frames have no hand pose.
+  Eigen::Vector3d hand_exclusion_from_m = Eigen::Vector3d(0, 0, -0.2);
+  Eigen::Vector3d hand_exclusion_to_m = Eigen::Vector3d(0, 0, 0.04);
+  double hand_exclusion_radius_m = 0.08;
   int robot_candidates = 1;           // per frame with a hand pose (the strongest)
   int demonstration_candidates = 10;  // per demonstration frame (paper 2, sec. IV)
   int threads = 0;                    // workers over frames; 0: hardware concurrency
@@ -61,9 +74,12 @@ struct DetectorOptions {
 };
 
 struct Candidate {
-  Eigen::Vector2d px = Eigen::Vector2d::Zero();  // in the image as recorded
-  double scale_px = 0.0;                         // the circle's radius
-  double response = 0.0;                         // normalised votes (docs/motion-tip.md)
+  // The tip: the apex of the end (the circle's centre moved by its radius toward the side its
+  // voters lie on), or the centre when the voters surround it. In the image as recorded.
+  Eigen::Vector2d px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // the circle's centre (the vote peak)
+  double scale_px = 0.0;                                // the circle's radius
+  double response = 0.0;                                // normalised votes (docs/motion-tip.md)
 };
 
 struct StageTimesMs {

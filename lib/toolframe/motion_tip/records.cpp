@@ -29,7 +29,10 @@ nlohmann::ordered_json DetectionToJson(const Detection& d) {
   if (!d.paired_with.empty()) j["paired_with"] = d.paired_with;
   nlohmann::ordered_json c = nlohmann::ordered_json::array();
   for (const Candidate& k : d.candidates)
-    c.push_back({{"px", {k.px.x(), k.px.y()}}, {"scale_px", k.scale_px}, {"response", k.response}});
+    c.push_back({{"px", {k.px.x(), k.px.y()}},
+                 {"centre_px", {k.centre_px.x(), k.centre_px.y()}},
+                 {"scale_px", k.scale_px},
+                 {"response", k.response}});
   j["candidates"] = c;
   j["edges"] = d.edges;
   j["moving_edges"] = d.moving_edges;
@@ -74,6 +77,12 @@ Detection DetectionFromJson(const nlohmann::json& j, const std::string& file, st
         throw InputError(file, where + "/px", "expected [u, v]");
       Candidate k;
       k.px = {c.at("px").at(0).get<double>(), c.at("px").at(1).get<double>()};
+      k.centre_px = k.px;
+      if (c.contains("centre_px") && c.at("centre_px").is_array() &&
+          c.at("centre_px").size() == 2 && c.at("centre_px").at(0).is_number() &&
+          c.at("centre_px").at(1).is_number())
+        k.centre_px = {c.at("centre_px").at(0).get<double>(),
+                       c.at("centre_px").at(1).get<double>()};
       k.scale_px = Number(c, "scale_px", file, where);
       k.response = Number(c, "response", file, where);
       d.candidates.push_back(k);

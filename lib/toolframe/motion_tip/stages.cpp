@@ -58,31 +58,41 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
   std::vector<EdgeMotion> out;
   if (b.edges.size() != a.edges.size() || w <= 2 * r || h <= 2 * r) return out;
   // The second frame's edge pixels in cells of 8 px (compressed rows), with their unit gradients.
-  constexpr int kCell = 8;
+  constexpr int kCell = 16;
   const int gw = (w + kCell - 1) / kCell, gh = (h + kCell - 1) / kCell;
   struct Edge {
     std::int16_t x, y;
     float nx, ny;
   };
-  std::vector<int> start(static_cast<std::size_t>(gw * gh + 1), 0);
-  for (int y = r; y < h - r; ++y)
-    for (int x = r; x < w - r; ++x)
-      if (b.edges(y, x)) ++start[static_cast<std::size_t>((y / kCell) * gw + x / kCell + 1)];
-  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
-  std::vector<Edge> cells(static_cast<std::size_t>(start.back()));
-  {
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for (int y = r; y < h - r; ++y) {
-      for (int x = r; x < w - r; ++x) {
-        if (!b.edges(y, x)) continue;
-        const Eigen::Vector2d n = UnitGradient(b, x, y);
-        cells[static_cast<std::size_t>(
-            fill[static_cast<std::size_t>((y / kCell) * gw + x / kCell)]++)] = {
-            static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), static_cast<float>(n.x()),
-            static_cast<float>(n.y())};
-      }
+  // Indexed by cell and orientation: 8 bins of 45 degrees of the signed gradient direction, so a
+  // query reads only the bins its tolerance reaches.
+  constexpr int kBins = 8;
+  auto orientation_bin = [](double nx, double ny) {
+    const int k = static_cast<int>(std::floor((std::atan2(ny, nx) + kPi) / (2 * kPi) * kBins));
+    return ((k % kBins) + kBins) % kBins;
+  };
+  std::vector<int> start(static_cast<std::size_t>(gw * gh * kBins + 1), 0);
+  std::vector<Edge> unsorted;
+  std::vector<int> slot;
+  for (int y = r; y < h - r; ++y) {
+    for (int x = r; x < w - r; ++x) {
+      if (!b.edges(y, x)) continue;
+      const Eigen::Vector2d n = UnitGradient(b, x, y);
+      const int k = ((y / kCell) * gw + x / kCell) * kBins + orientation_bin(n.x(), n.y());
+      unsorted.push_back({static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
+                          static_cast<float>(n.x()), static_cast<float>(n.y())});
+      slot.push_back(k);
+      ++start[static_cast<std::size_t>(k + 1)];
     }
   }
+  for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+  std::vector<Edge> cells(unsorted.size());
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < unsorted.size(); ++i)
+      cells[static_cast<std::size_t>(fill[static_cast<std::size_t>(slot[i])]++)] = unsorted[i];
+  }
+  const int reach = static_cast<int>(std::ceil(options.orientation_tolerance_deg / 45.0));
   // The first frame's edge pixels, evenly thinned.
   std::vector<cv::Point> points;
   for (int y = r; y < h - r; ++y)
@@ -112,33 +122,48 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
     int best = std::numeric_limits<int>::max();
     const int cx0 = std::max(0, (x - big_r) / kCell), cx1 = std::min(gw - 1, (x + big_r) / kCell);
     const int cy0 = std::max(0, (y - big_r) / kCell), cy1 = std::min(gh - 1, (y + big_r) / kCell);
-    for (int cy = cy0; cy <= cy1; ++cy) {
-      for (int cx = cx0; cx <= cx1; ++cx) {
-        const int c = cy * gw + cx;
-        for (int i = start[static_cast<std::size_t>(c)]; i < start[static_cast<std::size_t>(c + 1)];
-             ++i) {
-          const Edge& e = cells[static_cast<std::size_t>(i)];
-          const int dx = e.x - x, dy = e.y - y;
-          if (std::abs(dx) > big_r || std::abs(dy) > big_r) continue;
-          if (e.nx * static_cast<float>(na.x()) + e.ny * static_cast<float>(na.y()) < cos_tol)
-            continue;
-          const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
-          const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, e.x, e.y, r, cut);
-          if (ssd > cut) continue;
-          matches.push_back({dx, dy, ssd});
-          best = std::min(best, ssd);
-        }
-      }
-    }
-    // Near-zero displacements, edge pixels or not (those already tried are tried again: harmless).
+    // Near-zero displacements where the second frame still has a gradient like this edge's (at
+    // least half as strong, the same orientation) even if Canny did not mark it: a faint texture
+    // edge that flickers. Where an object moved away, only the background's gradient is left, so
+    // its edge is not pinned to the background. (Those already tried are tried again: harmless.)
+    const double ga = std::hypot(double(a.dx(y, x)), double(a.dy(y, x)));
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         if (x + dx < r || y + dy < r || x + dx >= w - r || y + dy >= h - r) continue;
+        const Eigen::Vector2d gb(b.dx(y + dy, x + dx), b.dy(y + dy, x + dx));
+        if (gb.norm() < 0.5 * ga || gb.normalized().dot(na) < cos_tol) continue;
         const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
         const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, x + dx, y + dy, r, cut);
         if (ssd > cut) continue;
         matches.push_back({dx, dy, ssd});
         best = std::min(best, ssd);
+      }
+    }
+    const int own = orientation_bin(na.x(), na.y());
+    for (int cy = cy0; cy <= cy1; ++cy) {
+      for (int cx = cx0; cx <= cx1; ++cx) {
+        for (int q = -reach; q <= reach; ++q) {
+          const int c = (cy * gw + cx) * kBins + ((own + q) % kBins + kBins) % kBins;
+          if (2 * reach + 1 > kBins && q > -reach &&
+              ((own + q) % kBins + kBins) % kBins == ((own - reach) % kBins + kBins) % kBins)
+            continue;
+          for (int i = start[static_cast<std::size_t>(c)];
+               i < start[static_cast<std::size_t>(c + 1)]; ++i) {
+            const Edge& e = cells[static_cast<std::size_t>(i)];
+            const int dx = e.x - x, dy = e.y - y;
+            if (std::abs(dx) > big_r || std::abs(dy) > big_r) continue;
+            if (e.nx * static_cast<float>(na.x()) + e.ny * static_cast<float>(na.y()) < cos_tol)
+              continue;
+            const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
+            // The centre pixel's squared difference bounds the SSD from below.
+            const int d0 = int(a.smoothed(y, x)) - int(b.smoothed(e.y, e.x));
+            if (d0 * d0 > cut) continue;
+            const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, e.x, e.y, r, cut);
+            if (ssd > cut) continue;
+            matches.push_back({dx, dy, ssd});
+            best = std::min(best, ssd);
+          }
+        }
       }
     }
     if (matches.empty()) continue;
@@ -149,8 +174,8 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
     double total = 0;
     for (const Match& m : matches) {
+      if (m.ssd > best_match->ssd + slack) continue;  // weight below e^-12
       const double wgt = std::exp(-(m.ssd - best_match->ssd) / scale);
-      if (wgt < 1e-6) continue;
       const Eigen::Vector2d e = Eigen::Vector2d(m.dx, m.dy) - d0;
       cov += wgt * e * e.transpose();
       total += wgt;
@@ -286,6 +311,8 @@ GlobalMotion FitGlobalMotion(const std::vector<EdgeMotion>& edges, const MotionO
       most = inliers;
       chosen = a;
     }
+    // "No motion" explaining most edges (a still camera) needs no second start.
+    if (2 * most > static_cast<int>(edges.size())) break;
   }
   // Back to pixel coordinates: s = T (u, v, 1).
   Eigen::Matrix3d t;
@@ -336,6 +363,7 @@ std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const Gl
         edges[i].motion_px - global.affine * Eigen::Vector3d(edges[i].px.x(), edges[i].px.y(), 1);
     const double d2 = e.dot(edges[i].covariance.ldlt().solve(e));
     w[i] = std::min(options.max_weight, std::sqrt(std::max(0.0, d2)));
+    const_cast<EdgeMotion&>(edges[i]).residual_speed_px = e.norm();
   }
   return w;
 }
@@ -345,34 +373,79 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const InterestOptions& options, int max_candidates) {
   const int n_scales = options.scales;
   std::vector<cv::Mat1f> grids(static_cast<std::size_t>(n_scales));
+  std::vector<cv::Mat1f> apex_x(grids.size()), apex_y(grids.size()), raw(grids.size());
   std::vector<double> radius(static_cast<std::size_t>(n_scales)),
       bin(static_cast<std::size_t>(n_scales));
   for (int s = 0; s < n_scales; ++s) {
     const double r = options.min_radius_px * std::pow(std::sqrt(2.0), s);
-    const double b = std::max(1.0, r / 3.0);
+    const double b = std::max(1.0, r / options.bins_per_radius);
     radius[static_cast<std::size_t>(s)] = r;
     bin[static_cast<std::size_t>(s)] = b;
     cv::Mat1f g(static_cast<int>(std::ceil(size.height / b)) + 1,
                 static_cast<int>(std::ceil(size.width / b)) + 1, 0.0f);
-    auto splat = [&](double gx, double gy, double v) {
+    // The voters' normals as doubled angles (v cos 2t, v sin 2t): two opposite normals (the two
+    // sides of a bar) add up, the normals around an end's arc cancel.
+    cv::Mat1f gc = g.clone(), gs = g.clone();
+    // And as unit vectors from the centre to the voter: their resultant points at the end's apex.
+    cv::Mat1f ux = g.clone(), uy = g.clone();
+    auto splat = [&](cv::Mat1f& grid, double gx, double gy, double v) {
       const int x0 = static_cast<int>(std::floor(gx)), y0 = static_cast<int>(std::floor(gy));
       const double fx = gx - x0, fy = gy - y0;
       const double wt[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
       const int xs[4] = {x0, x0 + 1, x0, x0 + 1}, ys[4] = {y0, y0, y0 + 1, y0 + 1};
       for (int q = 0; q < 4; ++q)
-        if (xs[q] >= 0 && ys[q] >= 0 && xs[q] < g.cols && ys[q] < g.rows)
-          g(ys[q], xs[q]) += static_cast<float>(v * wt[q]);
+        if (xs[q] >= 0 && ys[q] >= 0 && xs[q] < grid.cols && ys[q] < grid.rows)
+          grid(ys[q], xs[q]) += static_cast<float>(v * wt[q]);
     };
     for (std::size_t i = 0; i < edges.size(); ++i) {
       // Edges that move with the global model (within 2 sigma) do not vote.
       if (weights[i] <= 2.0) continue;
-      const double v = std::pow(weights[i] - 2.0, options.weight_power);
+      double v = std::pow(weights[i] - 2.0, options.weight_power);
+      if (options.speed_votes) {
+        // The edge's speed relative to the global model instead (the tip is the fastest end).
+        if (weights[i] <= 3.0) continue;
+        v = std::pow(edges[i].residual_speed_px, options.weight_power);
+      }
+      const double c2 =
+          edges[i].normal.x() * edges[i].normal.x() - edges[i].normal.y() * edges[i].normal.y();
+      const double s2 = 2 * edges[i].normal.x() * edges[i].normal.y();
       for (const double side : {1.0, -1.0}) {
         const Eigen::Vector2d c = edges[i].px + side * r * edges[i].normal;
-        splat(c.x() / b - 0.5, c.y() / b - 0.5, v);
+        splat(g, c.x() / b - 0.5, c.y() / b - 0.5, v);
+        splat(ux, c.x() / b - 0.5, c.y() / b - 0.5, -side * v * edges[i].normal.x());
+        splat(uy, c.x() / b - 0.5, c.y() / b - 0.5, -side * v * edges[i].normal.y());
+        if (options.end_power > 0) {
+          splat(gc, c.x() / b - 0.5, c.y() / b - 0.5, v * c2);
+          splat(gs, c.x() / b - 0.5, c.y() / b - 0.5, v * s2);
+        }
       }
     }
     cv::GaussianBlur(g, g, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+    cv::GaussianBlur(ux, ux, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+    cv::GaussianBlur(uy, uy, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+    apex_x[static_cast<std::size_t>(s)] = ux;
+    apex_y[static_cast<std::size_t>(s)] = uy;
+    raw[static_cast<std::size_t>(s)] = g.clone();
+    if (options.end_power > 0) {
+      cv::GaussianBlur(gc, gc, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+      cv::GaussianBlur(gs, gs, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+      // Only where the response could reach the threshold (the factor is at most 1).
+      const float floor_votes = static_cast<float>(options.min_response * r);
+      for (int y = 0; y < g.rows; ++y) {
+        float* gv = g.ptr<float>(y);
+        const float* cv = gc.ptr<float>(y);
+        const float* sv = gs.ptr<float>(y);
+        for (int x = 0; x < g.cols; ++x) {
+          if (!(gv[x] >= floor_votes)) {
+            gv[x] = 0.0f;
+            continue;
+          }
+          const double end = std::max(0.0, 1.0 - std::hypot(cv[x], sv[x]) / gv[x]);
+          gv[x] *= static_cast<float>(options.end_power == 0.5 ? std::sqrt(end)
+                                                               : std::pow(end, options.end_power));
+        }
+      }
+    }
     g *= static_cast<float>(1.0 / r);
     grids[static_cast<std::size_t>(s)] = g;
   }
@@ -411,7 +484,18 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
         const Eigen::Vector2d px((x + sx / sw + 0.5) * b, (y + sy / sw + 0.5) * b);
         if ((s > 0 && sample(s - 1, px) > v) || (s + 1 < n_scales && sample(s + 1, px) > v))
           continue;
-        found.push_back({px, radius[static_cast<std::size_t>(s)], v});
+        Candidate k;
+        k.centre_px = px;
+        k.px = px;
+        k.scale_px = radius[static_cast<std::size_t>(s)];
+        k.response = v;
+        // The apex: from the centre by the radius toward the voters' resultant, when the votes
+        // come from one side (an end); the centre itself for a closed shape.
+        const Eigen::Vector2d u(apex_x[static_cast<std::size_t>(s)](y, x),
+                                apex_y[static_cast<std::size_t>(s)](y, x));
+        const double total = raw[static_cast<std::size_t>(s)](y, x);
+        if (total > 0 && u.norm() > 0.3 * total) k.px = px + k.scale_px * u.normalized();
+        found.push_back(k);
       }
     }
   }

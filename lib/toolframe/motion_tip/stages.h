@@ -27,7 +27,8 @@ struct EdgeMotion {
   // their likelihood exp(-(SSD - SSD_best) / (4 noise^2)), about the best one, plus 1/12 px^2 of
   // quantisation. Elongated along an edge (the aperture problem), tight at corners and ends.
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();
-  int ssd = 0;  // the best match's SSD
+  int ssd = 0;                   // the best match's SSD
+  double residual_speed_px = 0;  // |motion - the global model's|, set by MotionWeights
 };
 
 // Block matching of the first frame's edge pixels (evenly thinned to `max_edges`) against the

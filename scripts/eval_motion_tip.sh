@@ -1,0 +1,48 @@
+#!/bin/bash
+# Issue 6's evaluation, run by hand (not in CI): synthetic motion-tip sequences of the eight tools
+# with seeds SEED+1..SEED+8, the detector, the 3D estimate, and the estimate again with 30 % of the
+# detections replaced by random false ones. Prints one line per tool and the totals.
+#   scripts/eval_motion_tip.sh [SEED] [OUT] [SEQUENCES_PER_TOOL]   (defaults 7000 /tmp/motion-eval 2)
+set -euo pipefail
+seed=${1:-7000}; out=${2:-/tmp/motion-eval}; count=${3:-2}
+here=$(cd "$(dirname "$0")/.." && pwd)
+bin=${TOOLFRAME_BIN:-$here/build/release/apps/toolframe/toolframe}
+py=/usr/bin/python3
+mkdir -p "$out"
+i=0
+for tool in drill pencil flat-screwdriver screwdriver file allen-key machinist-hammer rubber-mallet; do
+  i=$((i + 1)); d=$out/data-$tool; o=$out/run-$tool
+  [ -f "$d/dataset.json" ] || "$bin" synth motion-tip --out "$d" --count "$count" --seed $((seed + i)) \
+      --tool "$tool" --image-format jpg > /dev/null
+  rm -rf "$o"; mkdir -p "$o"
+  "$bin" motion-tip --dataset "$d" --out "$o" --threads 1 --json > "$o/summary.json" || true
+  "$bin" eval motion-tip --dataset "$d" --detections "$o/detections.jsonl" --tool "$o/tool.json" \
+      --json > "$o/eval.json"
+  $py "$here/scripts/corrupt_detections.py" "$o/detections.jsonl" "$o/corrupt.jsonl" --share 0.3 \
+      --seed $((seed + i))
+  mkdir -p "$o/corrupt"
+  "$bin" motion-tip --dataset "$d" --out "$o/corrupt" --detections "$o/corrupt.jsonl" > /dev/null || true
+  "$bin" eval motion-tip --dataset "$d" --detections "$o/corrupt.jsonl" --tool "$o/corrupt/tool.json" \
+      --json > "$o/eval-corrupt.json"
+done
+$py - "$out" <<'PY'
+import json, sys, glob, os, statistics
+out = sys.argv[1]
+hits = vis = 0; errs = []; cerrs = []; refused = crefused = 0; ms = []
+print("%-17s %6s %8s %s | %s" % ("tool", "2D hit", "ms/frame", "3D error per grasp (mm)", "with 30 % false"))
+for d in sorted(glob.glob(out + "/run-*")):
+    tool = d.split("run-")[1]
+    e = json.load(open(d + "/eval.json")); c = json.load(open(d + "/eval-corrupt.json"))
+    s = json.load(open(d + "/summary.json"))
+    r = e["robot"]; hits += r["hits"]; vis += r["visible_frames"]; ms.append(s["median_ms"]["total"])
+    g = ["%.1f" % x["tip_error_mm"] if x["usable"] else "refused" for x in e["grasps"]]
+    gc = ["%.1f" % x["tip_error_mm"] if x["usable"] else "refused" for x in c["grasps"]]
+    errs += [x["tip_error_mm"] for x in e["grasps"] if x["usable"]]; refused += sum(not x["usable"] for x in e["grasps"])
+    cerrs += [x["tip_error_mm"] for x in c["grasps"] if x["usable"]]; crefused += sum(not x["usable"] for x in c["grasps"])
+    print("%-17s %5.1f%% %8.1f %s | %s" % (tool, 100.0 * r["hit_rate"], s["median_ms"]["total"], " ".join(g), " ".join(gc)))
+n = len(errs)
+print("2D: %d of %d visible-tip robot frames within max(5 px, tip radius): %.1f %%" % (hits, vis, 100.0 * hits / max(1, vis)))
+print("3D: %d usable grasps, %d refused; within 5 mm: %d; median %.1f mm" % (n, refused, sum(x <= 5 for x in errs), statistics.median(errs) if errs else float("nan")))
+print("3D with 30 %% false: %d usable, %d refused; within 5 mm: %d; median %.1f mm" % (len(cerrs), crefused, sum(x <= 5 for x in cerrs), statistics.median(cerrs) if cerrs else float("nan")))
+print("detector median of the tools' median ms/frame (one thread): %.1f" % statistics.median(ms))
+PY
