@@ -1,6 +1,7 @@
 #include "toolframe/core/json.h"
 
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -252,6 +253,26 @@ Eigen::Vector3d JsonView::UnitVector3(double tolerance) const {
     Fail(text);
   }
   return v;
+}
+
+void ForEachJsonLine(const std::filesystem::path& path,
+                     const std::function<void(const nlohmann::json&, std::size_t)>& fn) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string(), "", "cannot open");
+  std::string text;
+  std::size_t line = 0;
+  while (std::getline(in, text)) {
+    ++line;
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(path.string(), "line " + std::to_string(line),
+                       std::string("not JSON: ") + e.what());
+    }
+    fn(j, line);
+  }
 }
 
 }  // namespace toolframe

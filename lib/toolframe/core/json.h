@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
@@ -32,6 +33,11 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path,
 
 // Appends one escaped reference token to a JSON pointer (RFC 6901: "~" -> "~0", "/" -> "~1").
 std::string JsonPointerAppend(const std::string& pointer, std::string_view token);
+
+// JSON Lines (one value per line, blank lines skipped): `fn(value, line_number)` for each, in
+// order. Throws InputError(path, "", "cannot open") or (path, "line N", "not JSON: ...").
+void ForEachJsonLine(const std::filesystem::path& path,
+                     const std::function<void(const nlohmann::json&, std::size_t)>& fn);
 
 // A read-only view of one node in a parsed document that knows where it is: file and JSON pointer.
 // Every accessor checks the type and throws InputError(file, pointer, reason) on a mismatch, so

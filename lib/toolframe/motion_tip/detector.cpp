@@ -1,7 +1,6 @@
 #include "toolframe/motion_tip/detector.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <limits>
@@ -9,10 +8,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
-#include <thread>
 
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
+#include "toolframe/core/parallel.h"
 #include "toolframe/dataset/images.h"
 #include "toolframe/motion_tip/stages.h"
 
@@ -236,33 +235,19 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
     }
   }
   std::vector<Detection> out(frames.size());
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t i = next++; i < frames.size(); i = next++) {
-      if (alone[i]) {
-        Detection& d = out[i];
-        d.frame_id = frames[i]->id;
-        d.grasp = frames[i]->grasp;
-        d.frame_index = frames[i]->index;
-        d.demonstration = frames[i]->demonstration;
-        d.status = Status::kFailed;
-        d.reason = "the only frame of its sensor and grasp: no motion to measure";
-        continue;
-      }
-      out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, options);
+  ParallelFor(frames.size(), options.threads, [&](std::size_t i) {
+    if (alone[i]) {
+      Detection& d = out[i];
+      d.frame_id = frames[i]->id;
+      d.grasp = frames[i]->grasp;
+      d.frame_index = frames[i]->index;
+      d.demonstration = frames[i]->demonstration;
+      d.status = Status::kFailed;
+      d.reason = "the only frame of its sensor and grasp: no motion to measure";
+      return;
     }
-  };
-  int n = options.threads > 0 ? options.threads
-                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n = std::min<int>(n, static_cast<int>(std::max<std::size_t>(1, frames.size())));
-  if (n <= 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) pool.emplace_back(work);
-    for (std::thread& t : pool) t.join();
-  }
+    out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, options);
+  });
   return out;
 }
 

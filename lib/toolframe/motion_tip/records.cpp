@@ -5,6 +5,7 @@
 
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
+#include "toolframe/core/json.h"
 
 namespace toolframe::motion_tip {
 namespace {
@@ -102,23 +103,10 @@ void WriteDetections(const std::filesystem::path& path, const std::vector<Detect
 }
 
 std::vector<Detection> ReadDetections(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string(), "", "cannot open the file");
   std::vector<Detection> out;
-  std::string line;
-  std::size_t n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(path.string(), "line " + std::to_string(n),
-                       std::string("not JSON: ") + e.what());
-    }
-    out.push_back(DetectionFromJson(j, path.string(), n));
-  }
+  ForEachJsonLine(path, [&](const nlohmann::json& j, std::size_t line) {
+    out.push_back(DetectionFromJson(j, path.string(), line));
+  });
   return out;
 }
 

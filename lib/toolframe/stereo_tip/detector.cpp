@@ -16,6 +16,7 @@
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/numbers.h"
+#include "toolframe/core/parallel.h"
 #include "toolframe/dataset/images.h"
 #include "toolframe/levelset/chan_vese.h"
 #include "toolframe/stereo_tip/stages.h"
@@ -523,22 +524,10 @@ std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const Detector
   }
   if (!overlays_dir.empty()) fs::create_directories(overlays_dir);
   std::vector<Detection> out(frames.size());
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t i = next++; i < frames.size(); i = next++) {
-      out[i] = DetectFrame(sources.at(frames[i]->sensor), *frames[i], options, overlays_dir);
-    }
-  };
-  const int n =
-      std::min<int>(options.threads, static_cast<int>(std::max<std::size_t>(1, frames.size())));
-  if (n <= 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) pool.emplace_back(work);
-    for (std::thread& t : pool) t.join();
-  }
+  // threads: at least 1 (0 means 1 here, as before; the option's documented default is 1).
+  ParallelFor(frames.size(), std::max(1, options.threads), [&](std::size_t i) {
+    out[i] = DetectFrame(sources.at(frames[i]->sensor), *frames[i], options, overlays_dir);
+  });
   return out;
 }
 

@@ -5,6 +5,7 @@
 
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
+#include "toolframe/core/json.h"
 
 namespace toolframe::stereo_tip {
 namespace {
@@ -125,23 +126,10 @@ void WriteDetections(const std::filesystem::path& path, const std::vector<Detect
 }
 
 std::vector<Detection> ReadDetections(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string(), "", "cannot open");
   std::vector<Detection> out;
-  std::string text;
-  std::size_t line = 0;
-  while (std::getline(in, text)) {
-    ++line;
-    if (text.empty()) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(path.string(), "line " + std::to_string(line),
-                       std::string("not JSON: ") + e.what());
-    }
+  ForEachJsonLine(path, [&](const nlohmann::json& j, std::size_t line) {
     out.push_back(DetectionFromJson(j, path.string(), line));
-  }
+  });
   return out;
 }
 
