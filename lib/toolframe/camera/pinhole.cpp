@@ -24,21 +24,6 @@ Coefficients Pad(const std::vector<double>& d) {
   return {k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13]};
 }
 
-// OpenCV's computeTiltProjectionMatrix (calib3d/distortion_model.hpp): the homography from the
-// distorted normalised plane to the tilted sensor plane.
-Eigen::Matrix3d TiltMatrix(double tau_x, double tau_y) {
-  const double c_x = std::cos(tau_x), s_x = std::sin(tau_x);
-  const double c_y = std::cos(tau_y), s_y = std::sin(tau_y);
-  Eigen::Matrix3d rot_x;
-  rot_x << 1, 0, 0, 0, c_x, s_x, 0, -s_x, c_x;
-  Eigen::Matrix3d rot_y;
-  rot_y << c_y, 0, -s_y, 0, 1, 0, s_y, 0, c_y;
-  const Eigen::Matrix3d rot_xy = rot_y * rot_x;
-  Eigen::Matrix3d proj_z;
-  proj_z << rot_xy(2, 2), 0, -rot_xy(0, 2), 0, rot_xy(2, 2), -rot_xy(1, 2), 0, 0, 1;
-  return proj_z * rot_xy;
-}
-
 bool HasTilt(const Coefficients& k) { return k.tau_x != 0.0 || k.tau_y != 0.0; }
 
 // Radial, tangential and thin-prism distortion of normalised coordinates (before the tilt), with
@@ -95,6 +80,19 @@ std::string Num(double v) {
 }
 
 }  // namespace
+
+Eigen::Matrix3d TiltMatrix(double tau_x, double tau_y) {
+  const double c_x = std::cos(tau_x), s_x = std::sin(tau_x);
+  const double c_y = std::cos(tau_y), s_y = std::sin(tau_y);
+  Eigen::Matrix3d rot_x;
+  rot_x << 1, 0, 0, 0, c_x, s_x, 0, -s_x, c_x;
+  Eigen::Matrix3d rot_y;
+  rot_y << c_y, 0, -s_y, 0, 1, 0, s_y, 0, c_y;
+  const Eigen::Matrix3d rot_xy = rot_y * rot_x;
+  Eigen::Matrix3d proj_z;
+  proj_z << rot_xy(2, 2), 0, -rot_xy(0, 2), 0, rot_xy(2, 2), -rot_xy(1, 2), 0, 0, 1;
+  return proj_z * rot_xy;
+}
 
 Eigen::Matrix3d PinholeCamera::K() const {
   Eigen::Matrix3d k;

@@ -68,6 +68,10 @@ struct PinholeCamera {
   std::optional<std::string> Check() const;
 };
 
+// OpenCV's computeTiltProjectionMatrix (calib3d/distortion_model.hpp): the homography from the
+// distorted normalised plane to the tilted sensor plane (coefficients tau_x, tau_y, radians).
+Eigen::Matrix3d TiltMatrix(double tau_x, double tau_y);
+
 // The part of a PinholeCamera a problem belongs to (the calibration reader maps it to a file key:
 // image_width, image_height, K, D).
 enum class CameraField { kWidth, kHeight, kIntrinsics, kDistortion };

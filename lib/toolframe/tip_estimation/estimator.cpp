@@ -62,20 +62,6 @@ struct Lens {
   Eigen::Matrix3d tilt_matrix = Eigen::Matrix3d::Identity();
 };
 
-// OpenCV's computeTiltProjectionMatrix, as in camera/pinhole.cpp.
-Eigen::Matrix3d TiltMatrix(double tau_x, double tau_y) {
-  const double c_x = std::cos(tau_x), s_x = std::sin(tau_x);
-  const double c_y = std::cos(tau_y), s_y = std::sin(tau_y);
-  Eigen::Matrix3d rot_x;
-  rot_x << 1, 0, 0, 0, c_x, s_x, 0, -s_x, c_x;
-  Eigen::Matrix3d rot_y;
-  rot_y << c_y, 0, -s_y, 0, 1, 0, s_y, 0, c_y;
-  const Eigen::Matrix3d rot_xy = rot_y * rot_x;
-  Eigen::Matrix3d proj_z;
-  proj_z << rot_xy(2, 2), 0, -rot_xy(0, 2), 0, rot_xy(2, 2), -rot_xy(1, 2), 0, 0, 1;
-  return proj_z * rot_xy;
-}
-
 Lens MakeLens(const camera::PinholeCamera& camera) {
   std::array<double, 14> k{};
   std::copy_n(camera.distortion.begin(), std::min<std::size_t>(camera.distortion.size(), 14),
@@ -98,7 +84,7 @@ Lens MakeLens(const camera::PinholeCamera& camera) {
   lens.s3 = k[10];
   lens.s4 = k[11];
   lens.tilt = k[12] != 0.0 || k[13] != 0.0;
-  if (lens.tilt) lens.tilt_matrix = TiltMatrix(k[12], k[13]);
+  if (lens.tilt) lens.tilt_matrix = camera::TiltMatrix(k[12], k[13]);
   return lens;
 }
 
