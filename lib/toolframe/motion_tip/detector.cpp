@@ -126,7 +126,8 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
         !frame.demonstration && frame.has_hand_pose && o.hand_exclusion_radius_m > 0;
     const int keep = frame.demonstration ? o.demonstration_candidates : o.robot_candidates;
     d.candidates =
-        InterestPoints(motions, weights, a.size(), o.interest, exclude ? keep + 50 : keep);
+        InterestPoints(motions, weights, a.size(), o.interest, exclude ? keep + 200 : keep);
+    const bool any_before_exclusion = !d.candidates.empty();
     if (exclude) {
       // The capsule's image: a candidate is inside when its ray passes within the radius of the
       // segment (the closest approach of two lines, the segment's parameter clamped).
@@ -155,7 +156,9 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     if (d.candidates.empty()) {
       d.status = Status::kNotFound;
       d.reason = d.moving_edges == 0 ? "no edge moves apart from the image's global motion"
-                                     : "no interest point above the response threshold";
+                 : any_before_exclusion
+                     ? "every interest point lies on the robot's own hand (--hand-exclusion-m)"
+                     : "no interest point above the response threshold";
     } else {
       d.status = Status::kFound;
     }
