@@ -15,9 +15,9 @@ for tool in drill pencil flat-screwdriver screwdriver file allen-key machinist-h
   [ -f "$d/dataset.json" ] || "$bin" synth motion-tip --out "$d" --count "$count" --seed $((seed + i)) \
       --tool "$tool" --image-format jpg > /dev/null
   rm -rf "$o"; mkdir -p "$o"
-  "$bin" motion-tip --dataset "$d" --out "$o" --threads 1 --json > "$o/summary.json" || true
+  "$bin" motion-tip --dataset "$d" --out "$o" --threads 1 --track --json > "$o/summary.json" || true
   "$bin" eval motion-tip --dataset "$d" --detections "$o/detections.jsonl" --tool "$o/tool.json" \
-      --json > "$o/eval.json"
+      --tracks "$o/tracks.jsonl" --json > "$o/eval.json"
   $py "$here/scripts/corrupt_detections.py" "$o/detections.jsonl" "$o/corrupt.jsonl" --share 0.3 \
       --seed $((seed + i))
   mkdir -p "$o/corrupt"
@@ -28,20 +28,23 @@ done
 $py - "$out" <<'PY'
 import json, sys, glob, os, statistics
 out = sys.argv[1]
-hits = vis = 0; errs = []; cerrs = []; refused = crefused = 0; ms = []
-print("%-17s %6s %8s %s | %s" % ("tool", "2D hit", "ms/frame", "3D error per grasp (mm)", "with 30 % false"))
+hits = vis = thits = tvis = 0; errs = []; cerrs = []; refused = crefused = 0; ms = []
+print("%-17s %6s %7s %8s %s | %s" % ("tool", "2D hit", "tracked", "ms/frame", "3D error per grasp (mm)", "with 30 % false"))
 for d in sorted(glob.glob(out + "/run-*")):
     tool = d.split("run-")[1]
     e = json.load(open(d + "/eval.json")); c = json.load(open(d + "/eval-corrupt.json"))
     s = json.load(open(d + "/summary.json"))
     r = e["robot"]; hits += r["hits"]; vis += r["visible_frames"]; ms.append(s["median_ms"]["total"])
+    tr = e.get("tracks", {"hits": 0, "visible_frames": 0}); thits += tr["hits"]; tvis += tr["visible_frames"]
     g = ["%.1f" % x["tip_error_mm"] if x["usable"] else "refused" for x in e["grasps"]]
     gc = ["%.1f" % x["tip_error_mm"] if x["usable"] else "refused" for x in c["grasps"]]
     errs += [x["tip_error_mm"] for x in e["grasps"] if x["usable"]]; refused += sum(not x["usable"] for x in e["grasps"])
     cerrs += [x["tip_error_mm"] for x in c["grasps"] if x["usable"]]; crefused += sum(not x["usable"] for x in c["grasps"])
-    print("%-17s %5.1f%% %8.1f %s | %s" % (tool, 100.0 * r["hit_rate"], s["median_ms"]["total"], " ".join(g), " ".join(gc)))
+    trate = "%5.1f%%" % (100.0 * tr["hits"] / tr["visible_frames"]) if tr["visible_frames"] else "     -"
+    print("%-17s %5.1f%% %7s %8.1f %s | %s" % (tool, 100.0 * r["hit_rate"], trate, s["median_ms"]["total"], " ".join(g), " ".join(gc)))
 n = len(errs)
 print("2D: %d of %d visible-tip robot frames within max(5 px, tip radius): %.1f %%" % (hits, vis, 100.0 * hits / max(1, vis)))
+print("tracked (usable grasps only): %d of %d visible-tip frames within the tolerance: %.1f %%" % (thits, tvis, 100.0 * thits / max(1, tvis)))
 print("3D: %d usable grasps, %d refused; within 5 mm: %d; median %.1f mm" % (n, refused, sum(x <= 5 for x in errs), statistics.median(errs) if errs else float("nan")))
 print("3D with 30 %% false: %d usable, %d refused; within 5 mm: %d; median %.1f mm" % (len(cerrs), crefused, sum(x <= 5 for x in cerrs), statistics.median(cerrs) if cerrs else float("nan")))
 print("detector median of the tools' median ms/frame (one thread): %.1f" % statistics.median(ms))

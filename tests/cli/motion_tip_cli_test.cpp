@@ -103,6 +103,34 @@ TEST(MotionTipCli, BadOptionsExitTwo) {
   EXPECT_THAT(r.err, HasSubstr("none"));
 }
 
+TEST(MotionTipCli, TrackWritesATrackPerFrameOfAUsableGrasp) {
+  TempDir tmp;
+  const std::string out = (tmp.path() / "o").string();
+  // A fixed detection noise makes the demo's grasp usable (EM refuses it), so there is a tip to
+  // track; the tracking itself is measured in tests/motion_tip/tracker_test.cpp.
+  const auto r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--track",
+                          "--sigma-t-px", "5", "--mixing", "0.5"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  const auto lines =
+      toolframe::testing::Lines(toolframe::testing::ReadText(fs::path(out) / "tracks.jsonl"));
+  ASSERT_EQ(lines.size(), 36u);
+  const nlohmann::json first = nlohmann::json::parse(lines[0]);
+  EXPECT_EQ(first["format"], "toolframe.motion-tip-track/1");
+  EXPECT_TRUE(first["tracked"].get<bool>());
+  EXPECT_EQ(first["tip_visual_in_hand_m"].size(), 3u);
+  const auto e = RunArgs({"eval", "motion-tip", "--dataset", kDemo.string(), "--detections",
+                          out + "/detections.jsonl", "--tracks", out + "/tracks.jsonl", "--json"});
+  ASSERT_EQ(e.code, kExitOk) << e.err;
+  EXPECT_EQ(nlohmann::json::parse(e.out)["tracks"]["visible_frames"], 36);
+  toolframe::testing::WriteText(tmp.path() / "bad.jsonl",
+                                "{\"frame\": \"00000\", \"tracked\": true}\n");
+  const auto b =
+      RunArgs({"eval", "motion-tip", "--dataset", kDemo.string(), "--detections",
+               out + "/detections.jsonl", "--tracks", (tmp.path() / "bad.jsonl").string()});
+  EXPECT_EQ(b.code, kExitBadInput);
+  EXPECT_THAT(b.err, HasSubstr("tracked_px"));
+}
+
 TEST(FromVideoCli, WritesAValidDatasetOrNothing) {
   TempDir tmp;
   const fs::path video = tmp.path() / "v.avi";

@@ -342,6 +342,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Refuse an estimate from fewer detections");
   motion_tip_detect_cmd->add_option("--detections", motion_tip_options.detections_file,
                                     "Estimate from this detections.jsonl instead of detecting");
+  motion_tip_detect_cmd->add_flag("--track", motion_tip_options.track,
+                                  "Model each usable grasp's tip and track it: OUT/tracks.jsonl");
   motion_tip_detect_cmd->add_flag("--nelder-mead", motion_tip_options.nelder_mead,
                                   "Solve with the reference Nelder-Mead instead of Ceres");
 
@@ -370,6 +372,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   eval_mt_cmd->add_option("--detections", eval_mt_options.detections_file, "detections.jsonl")
       ->required();
   eval_mt_cmd->add_option("--tool", eval_mt_options.tool_file, "tool.json, per grasp");
+  eval_mt_cmd->add_option("--tracks", eval_mt_options.tracks_file, "tracks.jsonl of --track");
   eval_mt_cmd->add_option("--out", eval_mt_options.out_dir, "Folder for eval.json");
   eval_mt_cmd->add_option("--min-tolerance-px", eval_mt_options.min_tolerance_px,
                           "A hit: within max(this, the tip's image radius)");

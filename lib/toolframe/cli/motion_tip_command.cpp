@@ -9,11 +9,13 @@
 #include "toolframe/cli/app.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
+#include "toolframe/core/json.h"
 #include "toolframe/core/numbers.h"
 #include "toolframe/dataset/dataset.h"
 #include "toolframe/dataset/truth.h"
 #include "toolframe/motion_tip/eval.h"
 #include "toolframe/motion_tip/records.h"
+#include "toolframe/motion_tip/tracker.h"
 #include "toolframe/tip_estimation/estimator.h"
 #include "toolframe/tool/tool_file.h"
 
@@ -162,6 +164,7 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
       options.nelder_mead ? tip_estimation::Solver::kNelderMead : tip_estimation::Solver::kCeres;
   tool::ToolFile file;
   file.is_array = grasps.size() > 1;
+  std::string tracks;  // tracks.jsonl, with --track
   int usable = 0;
   nlohmann::ordered_json summary = nlohmann::ordered_json::array();
   for (const std::string& grasp : grasps) {
@@ -226,6 +229,27 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
     } else {
       g["reason"] = e.reason;
     }
+    if (options.track && e.usable) {
+      const std::vector<motion_tip::TrackResult> tr =
+          motion_tip::TrackGrasp(*data, by_grasp[grasp], e.tip_in_hand_m);
+      int tracked = 0;
+      for (const motion_tip::TrackResult& t : tr) {
+        tracked += t.tracked;
+        nlohmann::ordered_json j = {{"format", "toolframe.motion-tip-track/1"},
+                                    {"frame", t.frame_id},
+                                    {"grasp", grasp},
+                                    {"tracked", t.tracked}};
+        if (t.tracked) {
+          j["predicted_px"] = {t.predicted_px.x(), t.predicted_px.y()};
+          j["tracked_px"] = {t.tracked_px.x(), t.tracked_px.y()};
+          j["score"] = t.score;
+          j["tip_visual_in_hand_m"] = {t.tip_visual_in_hand_m.x(), t.tip_visual_in_hand_m.y(),
+                                       t.tip_visual_in_hand_m.z()};
+        }
+        tracks += j.dump() + "\n";
+      }
+      g["tracked_frames"] = tracked;
+    }
     file.tools.push_back(frame);
     summary.push_back(g);
   }
@@ -233,6 +257,7 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
     if (options.detections_file.empty())
       motion_tip::WriteDetections(fs::path(options.out_dir) / "detections.jsonl", detections);
     if (!file.tools.empty()) tool::WriteToolFile(fs::path(options.out_dir) / "tool.json", file);
+    if (options.track) WriteFileAtomic(fs::path(options.out_dir) / "tracks.jsonl", tracks);
   } catch (const std::exception& e) {
     err << "error: " << e.what() << "\n";
     return kExitBadInput;
@@ -322,7 +347,29 @@ int RunEvalMotionTip(const EvalMotionTipOptions& o, std::ostream& out, std::ostr
     eo.min_tolerance_px = o.min_tolerance_px;
     const motion_tip::EvalReport r =
         motion_tip::Evaluate(truth, data.root(), detections, eo, tools);
-    const nlohmann::ordered_json j = motion_tip::ReportToJson(r, eo);
+    nlohmann::ordered_json j = motion_tip::ReportToJson(r, eo);
+    std::optional<motion_tip::TrackEval> te;
+    if (!o.tracks_file.empty()) {
+      std::vector<std::pair<std::string, Eigen::Vector2d>> tracked;
+      ForEachJsonLine(o.tracks_file, [&](const nlohmann::json& t, std::size_t line) {
+        if (!t.is_object() || !t.contains("frame") || !t.at("frame").is_string())
+          throw InputError(o.tracks_file, "line " + std::to_string(line) + ": /frame",
+                           "expected the frame id");
+        if (!t.value("tracked", false)) return;
+        const nlohmann::json& p = t.contains("tracked_px") ? t.at("tracked_px") : nlohmann::json();
+        if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
+          throw InputError(o.tracks_file, "line " + std::to_string(line) + ": /tracked_px",
+                           "expected [u, v]");
+        tracked.emplace_back(t.at("frame").get<std::string>(),
+                             Eigen::Vector2d(p[0].get<double>(), p[1].get<double>()));
+      });
+      te = motion_tip::EvaluateTracks(truth, data.root(), tracked, eo);
+      j["tracks"] = {{"visible_frames", te->visible},
+                     {"hits", te->hits},
+                     {"hit_rate", te->visible ? double(te->hits) / te->visible : 0.0},
+                     {"error_px_median", te->error_px.median},
+                     {"error_px_p95", te->error_px.p95}};
+    }
     if (!o.out_dir.empty()) {
       fs::create_directories(o.out_dir);
       WriteFileAtomic(fs::path(o.out_dir) / "eval.json", j.dump(2) + "\n");
@@ -344,6 +391,11 @@ int RunEvalMotionTip(const EvalMotionTipOptions& o, std::ostream& out, std::ostr
           << r.demo_hits << " (" << 100.0 * r.demo_hits / r.demo_visible << " %), any of the "
           << "candidates " << r.demo_hits_any << " (" << 100.0 * r.demo_hits_any / r.demo_visible
           << " %)\n";
+    }
+    if (te && te->visible > 0) {
+      out << "tracked frames with a visible tip: " << te->visible
+          << ", within the tolerance: " << te->hits << " (" << 100.0 * te->hits / te->visible
+          << " %); error median " << te->error_px.median << " px, p95 " << te->error_px.p95 << "\n";
     }
     out << "frames without a visible tip: " << r.not_visible << ", failed: " << r.failed << "\n";
     for (const motion_tip::GraspEval& g : r.grasps) {

@@ -25,6 +25,9 @@ struct MotionTipCommandOptions {
   // Non-empty: estimate from these detections (a detections.jsonl of this dataset) instead of
   // detecting again; --out then gets tool.json only.
   std::string detections_file;
+  // Build the visual model of each usable grasp's tip and track it through the grasp's frames
+  // (paper 2, sec. V-VI): O/tracks.jsonl.
+  bool track = false;
 };
 
 // Exit codes: kExitOk when at least one grasp has a usable tip (or the dataset has only
@@ -34,8 +37,9 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
 struct EvalMotionTipOptions {
   std::string dataset_dir;
   std::string detections_file;
-  std::string tool_file;  // optional
-  std::string out_dir;    // optional: eval.json
+  std::string tool_file;    // optional
+  std::string tracks_file;  // optional: tracks.jsonl of `motion-tip --track`
+  std::string out_dir;      // optional: eval.json
   double min_tolerance_px = 5.0;
   bool json = false;
 };

@@ -24,28 +24,6 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// The image role of a camera sensor's frames: "image" (mono) or "left" (stereo).
-const char* Role(dataset::SensorType type) {
-  return type == dataset::SensorType::kStereo ? "left" : "image";
-}
-
-const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame) {
-  return data.manifest().SensorOf(frame).type == dataset::SensorType::kStereo
-             ? data.StereoCalibrationOf(frame.sensor).left
-             : data.MonoCalibrationOf(frame.sensor);
-}
-
-cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame) {
-  const dataset::Sensor& sensor = data.manifest().SensorOf(frame);
-  const char* role = Role(sensor.type);
-  const cv::Mat image = dataset::LoadImage(data, frame, role, cv::IMREAD_GRAYSCALE);
-  const camera::PinholeCamera& cam = sensor.type == dataset::SensorType::kStereo
-                                         ? data.StereoCalibrationOf(frame.sensor).left
-                                         : data.MonoCalibrationOf(frame.sensor);
-  dataset::CheckImageSize(data, frame, role, image, cam.width_px, cam.height_px);
-  return image;
-}
-
 Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
                      const dataset::Frame& partner, bool forward, const DetectorOptions& o) {
   Detection d;
@@ -174,6 +152,21 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
 }
 
 }  // namespace
+
+const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame) {
+  return data.manifest().SensorOf(frame).type == dataset::SensorType::kStereo
+             ? data.StereoCalibrationOf(frame.sensor).left
+             : data.MonoCalibrationOf(frame.sensor);
+}
+
+cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame) {
+  const dataset::Sensor& sensor = data.manifest().SensorOf(frame);
+  const char* role = sensor.type == dataset::SensorType::kStereo ? "left" : "image";
+  const cv::Mat image = dataset::LoadImage(data, frame, role, cv::IMREAD_GRAYSCALE);
+  const camera::PinholeCamera& cam = CameraOf(data, frame);
+  dataset::CheckImageSize(data, frame, role, image, cam.width_px, cam.height_px);
+  return image;
+}
 
 const char* StatusName(Status status) {
   switch (status) {

@@ -105,6 +105,9 @@ struct Detection {
   StageTimesMs times;
 };
 
+// The calibration of a frame's camera (a mono sensor's, or a stereo sensor's left camera).
+const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame);
+
 // Every frame of the dataset's mono or stereo-left camera sensors, in order; each frame paired
 // with the next frame of the same sensor and grasp (the last with the one before). A frame that
 // cannot be read is a kFailed record with the reason.

@@ -63,9 +63,9 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
     e.frame_id = d.frame_id;
     e.grasp = d.grasp;
     e.demonstration = d.demonstration;
-    const auto px = t->tip_px.find("image") != t->tip_px.end() ? t->tip_px.find("image")
-                                                               : t->tip_px.find("left");
-    e.visible = t->tip_visible && px != t->tip_px.end();
+    Eigen::Vector2d tip = Eigen::Vector2d::Zero();
+    double tolerance = 0;
+    e.visible = TipAndTolerance(*t, dataset_dir, options, &tip, &tolerance);
     e.found = d.status == Status::kFound && !d.candidates.empty();
     if (d.status == Status::kFailed) ++r.failed;
     if (!e.visible) {
@@ -73,16 +73,12 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
       r.frames.push_back(e);
       continue;
     }
-    double radius = 0;
-    const auto lf = t->label_files.find(px->first);
-    if (lf != t->label_files.end())
-      radius = TipRadiusPx(dataset_dir / lf->second, px->second, options.radius_window_px);
-    e.tolerance_px = std::max(options.min_tolerance_px, radius);
+    e.tolerance_px = tolerance;
     if (e.found) {
-      e.error_px = (d.candidates.front().px - px->second).norm();
+      e.error_px = (d.candidates.front().px - tip).norm();
       e.hit = e.error_px <= e.tolerance_px;
       for (const Candidate& c : d.candidates)
-        if ((c.px - px->second).norm() <= e.tolerance_px) e.hit_any = true;
+        if ((c.px - tip).norm() <= e.tolerance_px) e.hit_any = true;
       (e.demonstration ? demo_err : robot_err).push_back(e.error_px);
     }
     if (e.demonstration) {
@@ -111,6 +107,39 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
     r.grasps.push_back(g);
   }
   r.grasp_error_mm = ComputeStats(grasp_err);
+  return r;
+}
+
+bool TipAndTolerance(const dataset::TruthFrame& t, const std::filesystem::path& dataset_dir,
+                     const EvalOptions& options, Eigen::Vector2d* tip_px, double* tolerance_px) {
+  const auto px =
+      t.tip_px.find("image") != t.tip_px.end() ? t.tip_px.find("image") : t.tip_px.find("left");
+  if (!t.tip_visible || px == t.tip_px.end()) return false;
+  *tip_px = px->second;
+  double radius = 0;
+  const auto lf = t.label_files.find(px->first);
+  if (lf != t.label_files.end())
+    radius = TipRadiusPx(dataset_dir / lf->second, px->second, options.radius_window_px);
+  *tolerance_px = std::max(options.min_tolerance_px, radius);
+  return true;
+}
+
+TrackEval EvaluateTracks(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
+                         const std::vector<std::pair<std::string, Eigen::Vector2d>>& tracked,
+                         const EvalOptions& options) {
+  TrackEval r;
+  std::vector<double> errors;
+  for (const auto& [id, px] : tracked) {
+    const dataset::TruthFrame* t = truth.FindFrame(id);
+    Eigen::Vector2d tip;
+    double tolerance = 0;
+    if (!t || !TipAndTolerance(*t, dataset_dir, options, &tip, &tolerance)) continue;
+    ++r.visible;
+    const double e = (px - tip).norm();
+    errors.push_back(e);
+    r.hits += e <= tolerance;
+  }
+  r.error_px = ComputeStats(errors);
   return r;
 }
 

@@ -66,4 +66,20 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
 
 nlohmann::ordered_json ReportToJson(const EvalReport& report, const EvalOptions& options);
 
+// The true tip pixel of a frame (role "image", else "left") and the hit tolerance there:
+// max(min_tolerance_px, the tip's image radius from the label image). false when the tip is not
+// visible.
+bool TipAndTolerance(const dataset::TruthFrame& truth, const std::filesystem::path& dataset_dir,
+                     const EvalOptions& options, Eigen::Vector2d* tip_px, double* tolerance_px);
+
+// Tracked pixels (tracks.jsonl of `motion-tip --track`) against the truth: frames with a visible
+// tip, those tracked within the tolerance, the median error.
+struct TrackEval {
+  int visible = 0, hits = 0;
+  Stats error_px;
+};
+TrackEval EvaluateTracks(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
+                         const std::vector<std::pair<std::string, Eigen::Vector2d>>& tracked,
+                         const EvalOptions& options);
+
 }  // namespace toolframe::motion_tip

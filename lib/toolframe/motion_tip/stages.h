@@ -10,6 +10,10 @@
 
 namespace toolframe::motion_tip {
 
+// A frame's grey image (mono: "image", stereo: "left") checked against its calibration's size;
+// throws InputError naming the file and field.
+cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame);
+
 // A frame ready for matching: the smoothed grey image, its Canny edges and Sobel gradients.
 struct EdgeImage {
   cv::Mat1b smoothed;
