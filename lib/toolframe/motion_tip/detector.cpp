@@ -92,8 +92,10 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
                std::to_string(m.covariance(0, 1)) + "," + std::to_string(m.covariance(1, 1)) + "\n";
       }
       WriteFileAtomic(std::filesystem::path(o.debug_dir) / (frame.id + "_edges.csv"), csv);
-      cv::imwrite((std::filesystem::path(o.debug_dir) / (frame.id + "_weights.png")).string(),
-                  canvas);
+      std::vector<std::uint8_t> png;
+      cv::imencode(".png", canvas, png);
+      WriteFileAtomic(std::filesystem::path(o.debug_dir) / (frame.id + "_weights.png"),
+                      std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
     }
     d.moving_edges = static_cast<int>(
         std::count_if(weights.begin(), weights.end(), [](double w) { return w > 3.0; }));
@@ -191,6 +193,8 @@ std::string DetectorOptions::Problem() const {
   if (motion.search_radius_px < 1 || motion.search_radius_px > 200)
     return "--search-radius-px: must be in 1..200";
   if (!(motion.noise_grey > 0)) return "--noise-grey: must be > 0";
+  if (!(motion.orientation_tolerance_deg > 0 && motion.orientation_tolerance_deg <= 180))
+    return "orientation_tolerance_deg: must be in (0, 180]";
   if (motion.method != "block" && motion.method != "lk") return "--motion: block or lk";
   if (motion.lk_window_px < 5 || motion.lk_levels < 0 || motion.lk_levels > 6)
     return "--lk-window-px >= 5, --lk-levels in 0..6";

@@ -57,7 +57,7 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
   const int r = options.patch_radius_px, big_r = options.search_radius_px;
   std::vector<EdgeMotion> out;
   if (b.edges.size() != a.edges.size() || w <= 2 * r || h <= 2 * r) return out;
-  // The second frame's edge pixels in cells of 8 px (compressed rows), with their unit gradients.
+  // The second frame's edge pixels in cells of 16 px (compressed rows), with their unit gradients.
   constexpr int kCell = 16;
   const int gw = (w + kCell - 1) / kCell, gh = (h + kCell - 1) / kCell;
   struct Edge {
@@ -139,14 +139,19 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
         best = std::min(best, ssd);
       }
     }
+    // The orientation bins within the tolerance, each once.
     const int own = orientation_bin(na.x(), na.y());
+    int bins[kBins];
+    int n_bins = 0;
+    if (2 * reach + 1 >= kBins) {
+      for (int q = 0; q < kBins; ++q) bins[n_bins++] = q;
+    } else {
+      for (int q = -reach; q <= reach; ++q) bins[n_bins++] = ((own + q) % kBins + kBins) % kBins;
+    }
     for (int cy = cy0; cy <= cy1; ++cy) {
       for (int cx = cx0; cx <= cx1; ++cx) {
-        for (int q = -reach; q <= reach; ++q) {
-          const int c = (cy * gw + cx) * kBins + ((own + q) % kBins + kBins) % kBins;
-          if (2 * reach + 1 > kBins && q > -reach &&
-              ((own + q) % kBins + kBins) % kBins == ((own - reach) % kBins + kBins) % kBins)
-            continue;
+        for (int q = 0; q < n_bins; ++q) {
+          const int c = (cy * gw + cx) * kBins + bins[q];
           for (int i = start[static_cast<std::size_t>(c)];
                i < start[static_cast<std::size_t>(c + 1)]; ++i) {
             const Edge& e = cells[static_cast<std::size_t>(i)];
