@@ -319,6 +319,19 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Global model: reweighting iterations");
   motion_tip_detect_cmd->add_option("--bins-per-radius", mo.interest.bins_per_radius,
                                     "Interest operator: vote bins of max(1, r / this) px");
+  std::vector<double> exclusion_from, exclusion_to;
+  CLI::Option* exclusion_from_opt =
+      motion_tip_detect_cmd
+          ->add_option("--hand-exclusion-from", exclusion_from,
+                       "The hand capsule's segment start X,Y,Z in the hand frame, m (0,0,-0.2)")
+          ->expected(3)
+          ->delimiter(',');
+  CLI::Option* exclusion_to_opt =
+      motion_tip_detect_cmd
+          ->add_option("--hand-exclusion-to", exclusion_to,
+                       "The hand capsule's segment end X,Y,Z in the hand frame, m (0,0,0.04)")
+          ->expected(3)
+          ->delimiter(',');
   motion_tip_detect_cmd->add_option("--debug-dir", mo.debug_dir,
                                     "Write each frame's motion-weighted edge map (PNG) there");
   motion_tip_detect_cmd->add_option(
@@ -558,6 +571,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);
     if (from_video_cmd->parsed()) return RunFromVideo(from_video, out, err);
     if (motion_tip_detect_cmd->parsed()) {
+      if (exclusion_from_opt->count() > 0)
+        mo.hand_exclusion_from_m = {exclusion_from[0], exclusion_from[1], exclusion_from[2]};
+      if (exclusion_to_opt->count() > 0)
+        mo.hand_exclusion_to_m = {exclusion_to[0], exclusion_to[1], exclusion_to[2]};
       if (mt_sigma_t_opt->count() > 0) motion_tip_options.sigma_t_px = mt_sigma_t;
       if (mt_sigma_f_opt->count() > 0) motion_tip_options.sigma_f_px = mt_sigma_f;
       if (mt_mixing_opt->count() > 0) motion_tip_options.mixing = mt_mixing;
