@@ -32,11 +32,11 @@ TEST(MotionTipDetector, DemoSequenceRegressionBounds) {
   EXPECT_EQ(d.back().paired_with, d[d.size() - 2].frame_id);  // the last looks back
   const EvalReport r =
       Evaluate(dataset::ReadTruth(data.truth_path()), data.root(), d, EvalOptions{});
-  // Measured on 2026-12-13 (docs/results.md): 13 of 36 strongest candidates within max(5 px, the
+  // Measured on 2026-12-13 (docs/results.md): 17 of 36 strongest candidates within max(5 px, the
   // tip's radius) (the drill is the detector's hardest tool: its body and bit ridge compete with
   // the point). The bound leaves three frames of slack: a regression below it fails.
   EXPECT_EQ(r.robot_visible, 36);
-  EXPECT_GE(r.robot_hits, 10);
+  EXPECT_GE(r.robot_hits, 14);
 }
 
 TEST(MotionTipDetector, ThreadCountDoesNotChangeTheResult) {

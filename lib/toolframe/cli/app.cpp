@@ -332,6 +332,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                        "The hand capsule's segment end X,Y,Z in the hand frame, m (0,0,0.04)")
           ->expected(3)
           ->delimiter(',');
+  bool no_static_gate = false;
+  motion_tip_detect_cmd->add_flag("--no-static-gate", no_static_gate,
+                                  "Search every edge, also those that match at zero motion");
   motion_tip_detect_cmd->add_option("--debug-dir", mo.debug_dir,
                                     "Write each frame's motion-weighted edge map (PNG) there");
   motion_tip_detect_cmd->add_option(
@@ -571,6 +574,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (eval_st_cmd->parsed()) return RunEvalStereoTip(eval_options, out, err);
     if (from_video_cmd->parsed()) return RunFromVideo(from_video, out, err);
     if (motion_tip_detect_cmd->parsed()) {
+      mo.motion.static_gate = !no_static_gate;
       if (exclusion_from_opt->count() > 0)
         mo.hand_exclusion_from_m = {exclusion_from[0], exclusion_from[1], exclusion_from[2]};
       if (exclusion_to_opt->count() > 0)

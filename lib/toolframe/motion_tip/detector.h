@@ -24,6 +24,9 @@ struct MotionOptions {
   // "lk": pyramidal Lucas-Kanade at the edge pixels, covariance from the window's structure tensor
   // (docs/motion-tip.md compares the two).
   std::string method = "block";
+  // Block matching: an edge whose block matches at zero displacement within the noise (x 1.5) is
+  // static and is not searched; the moving ones get the whole max_edges.
+  bool static_gate = true;
   int lk_window_px = 15;
   int lk_levels = 3;
   int patch_radius_px = 3;    // (2r+1)^2 block

@@ -98,11 +98,34 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
   for (int y = r; y < h - r; ++y)
     for (int x = r; x < w - r; ++x)
       if (a.edges(y, x)) points.emplace_back(x, y);
-  const std::size_t stride =
-      max_edges > 0
-          ? std::max<std::size_t>(1, (points.size() + static_cast<std::size_t>(max_edges) - 1) /
-                                         static_cast<std::size_t>(max_edges))
-          : 1;
+  // Static edges (the zero displacement's block SSD within what noise gives, x 1.5) need no
+  // search: they keep only the near-zero candidates, thinned to max_edges / 2 for the global
+  // model; the others are thinned to max_edges and searched. Without the gate, all are thinned
+  // together to max_edges.
+  const int expected_static = static_cast<int>(1.5 * (2 * r + 1) * (2 * r + 1) * 2.0 *
+                                               options.noise_grey * options.noise_grey);
+  std::vector<cv::Point> moving, still;
+  if (options.static_gate) {
+    for (const cv::Point& p : points) {
+      const bool is_still = BlockSsd(a.smoothed, p.x, p.y, b.smoothed, p.x, p.y, r,
+                                     expected_static) <= expected_static;
+      (is_still ? still : moving).push_back(p);
+    }
+  } else {
+    moving = points;
+  }
+  auto thin = [](const std::vector<cv::Point>& v, int most) {
+    const std::size_t stride =
+        most > 0 ? std::max<std::size_t>(1, (v.size() + static_cast<std::size_t>(most) - 1) /
+                                                static_cast<std::size_t>(most))
+                 : 1;
+    std::vector<cv::Point> t;
+    for (std::size_t k = 0; k < v.size(); k += stride) t.push_back(v[k]);
+    return t;
+  };
+  std::vector<std::pair<cv::Point, bool>> work;  // (pixel, searched)
+  for (const cv::Point& p : thin(moving, max_edges)) work.emplace_back(p, true);
+  for (const cv::Point& p : thin(still, std::max(1, max_edges / 2))) work.emplace_back(p, false);
   const float cos_tol =
       static_cast<float>(std::cos(options.orientation_tolerance_deg * kPi / 180.0));
   // exp(-(SSD - best) / (4 noise^2)): a pixel difference of two noisy images has variance
@@ -113,9 +136,9 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
     int dx, dy, ssd;
   };
   std::vector<Match> matches;
-  out.reserve(points.size() / stride + 1);
-  for (std::size_t k = 0; k < points.size(); k += stride) {
-    const int x = points[k].x, y = points[k].y;
+  out.reserve(work.size());
+  for (const auto& [point, search] : work) {
+    const int x = point.x, y = point.y;
     const Eigen::Vector2d na = UnitGradient(a, x, y);
     if (na.squaredNorm() == 0) continue;
     matches.clear();
@@ -139,34 +162,36 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
         best = std::min(best, ssd);
       }
     }
-    // The orientation bins within the tolerance, each once.
-    const int own = orientation_bin(na.x(), na.y());
-    int bins[kBins];
-    int n_bins = 0;
-    if (2 * reach + 1 >= kBins) {
-      for (int q = 0; q < kBins; ++q) bins[n_bins++] = q;
-    } else {
-      for (int q = -reach; q <= reach; ++q) bins[n_bins++] = ((own + q) % kBins + kBins) % kBins;
-    }
-    for (int cy = cy0; cy <= cy1; ++cy) {
-      for (int cx = cx0; cx <= cx1; ++cx) {
-        for (int q = 0; q < n_bins; ++q) {
-          const int c = (cy * gw + cx) * kBins + bins[q];
-          for (int i = start[static_cast<std::size_t>(c)];
-               i < start[static_cast<std::size_t>(c + 1)]; ++i) {
-            const Edge& e = cells[static_cast<std::size_t>(i)];
-            const int dx = e.x - x, dy = e.y - y;
-            if (std::abs(dx) > big_r || std::abs(dy) > big_r) continue;
-            if (e.nx * static_cast<float>(na.x()) + e.ny * static_cast<float>(na.y()) < cos_tol)
-              continue;
-            const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
-            // The centre pixel's squared difference bounds the SSD from below.
-            const int d0 = int(a.smoothed(y, x)) - int(b.smoothed(e.y, e.x));
-            if (d0 * d0 > cut) continue;
-            const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, e.x, e.y, r, cut);
-            if (ssd > cut) continue;
-            matches.push_back({dx, dy, ssd});
-            best = std::min(best, ssd);
+    if (search) {  // a static edge keeps the near-zero candidates only
+      // The orientation bins within the tolerance, each once.
+      const int own = orientation_bin(na.x(), na.y());
+      int bins[kBins];
+      int n_bins = 0;
+      if (2 * reach + 1 >= kBins) {
+        for (int q = 0; q < kBins; ++q) bins[n_bins++] = q;
+      } else {
+        for (int q = -reach; q <= reach; ++q) bins[n_bins++] = ((own + q) % kBins + kBins) % kBins;
+      }
+      for (int cy = cy0; cy <= cy1; ++cy) {
+        for (int cx = cx0; cx <= cx1; ++cx) {
+          for (int q = 0; q < n_bins; ++q) {
+            const int c = (cy * gw + cx) * kBins + bins[q];
+            for (int i = start[static_cast<std::size_t>(c)];
+                 i < start[static_cast<std::size_t>(c + 1)]; ++i) {
+              const Edge& e = cells[static_cast<std::size_t>(i)];
+              const int dx = e.x - x, dy = e.y - y;
+              if (std::abs(dx) > big_r || std::abs(dy) > big_r) continue;
+              if (e.nx * static_cast<float>(na.x()) + e.ny * static_cast<float>(na.y()) < cos_tol)
+                continue;
+              const int cut = best == std::numeric_limits<int>::max() ? best : best + slack;
+              // The centre pixel's squared difference bounds the SSD from below.
+              const int d0 = int(a.smoothed(y, x)) - int(b.smoothed(e.y, e.x));
+              if (d0 * d0 > cut) continue;
+              const int ssd = BlockSsd(a.smoothed, x, y, b.smoothed, e.x, e.y, r, cut);
+              if (ssd > cut) continue;
+              matches.push_back({dx, dy, ssd});
+              best = std::min(best, ssd);
+            }
           }
         }
       }
