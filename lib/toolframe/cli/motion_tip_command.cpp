@@ -165,8 +165,8 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
     const Eigen::Vector3d b = options.detector.hand_exclusion_to_m;
     const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.02)));
     for (int k = 0; k <= steps; ++k) {
-      eo.prior.body_spheres.push_back(
-          {a + (b - a) * (static_cast<double>(k) / steps), options.detector.hand_exclusion_radius_m});
+      eo.prior.body_spheres.push_back({a + (b - a) * (static_cast<double>(k) / steps),
+                                       options.detector.hand_exclusion_radius_m});
     }
   }
   eo.min_rotation_spread_deg = options.min_rotation_spread_deg;
