@@ -185,13 +185,11 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
     std::string camera_problem;
     for (const Detection* d : by_grasp[grasp]) {
       const dataset::Frame& f = data->frame(d->frame_index);
-      const dataset::Sensor& s = data->manifest().SensorOf(f);
-      const camera::PinholeCamera& c = s.type == dataset::SensorType::kStereo
-                                           ? data->StereoCalibrationOf(f.sensor).left
-                                           : data->MonoCalibrationOf(f.sensor);
+      const camera::PinholeCamera& c = motion_tip::CameraOf(*data, f);
       if (cam && cam != &c) camera_problem = "the grasp's frames come from different cameras";
       cam = &c;
-      if (d->status != Status::kFound) {
+      // (A record read back as "found" without candidates counts as not found.)
+      if (d->status != Status::kFound || d->candidates.empty()) {
         not_found += d->status == Status::kNotFound;
         failed += d->status == Status::kFailed;
         continue;
@@ -317,8 +315,14 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
         out << "not usable: " << g["reason"].get<std::string>() << "\n";
       }
     }
-    out << "wrote " << (fs::path(options.out_dir) / "detections.jsonl").string()
-        << (file.tools.empty() ? "" : " and tool.json") << "\n";
+    std::vector<std::string> written;
+    if (options.detections_file.empty()) written.push_back("detections.jsonl");
+    if (!file.tools.empty()) written.push_back("tool.json");
+    if (options.track) written.push_back("tracks.jsonl");
+    out << "wrote";
+    for (std::size_t i = 0; i < written.size(); ++i)
+      out << (i == 0 ? " " : ", ") << (fs::path(options.out_dir) / written[i]).string();
+    out << "\n";
   }
   return usable > 0 || grasps.empty() ? kExitOk : kExitFailed;
 }

@@ -158,7 +158,8 @@ std::vector<TrackResult> TrackGrasp(const dataset::Dataset& data,
   for (const Detection* d : detections) {
     const dataset::Frame& f = data.frame(d->frame_index);
     const double z = (f.camera_from_hand * tip_in_hand_m).z();
-    if (d->status == Status::kFound && z > 0) scales.push_back(d->candidates.front().scale_px * z);
+    if (d->status == Status::kFound && !d->candidates.empty() && z > 0)
+      scales.push_back(d->candidates.front().scale_px * z);
   }
   double scale_at_1m = 0.008 * cam.fx_px;
   if (!scales.empty()) {
@@ -184,7 +185,9 @@ std::vector<TrackResult> TrackGrasp(const dataset::Dataset& data,
   TrackFrame t;
   for (const Detection* d : detections)
     if (load(d, &t))
-      tracker.AddModelFrame(t, d->status == Status::kFound ? &d->candidates.front() : nullptr);
+      tracker.AddModelFrame(t, d->status == Status::kFound && !d->candidates.empty()
+                                   ? &d->candidates.front()
+                                   : nullptr);
   if (tracker.model_size() < 2) return out;
   tracker.FinishModel();
   for (const Detection* d : detections) {
