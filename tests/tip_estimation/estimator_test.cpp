@@ -189,7 +189,9 @@ TEST(EstimateTip, EmRecoversSigmaAndMixing) {
   int outliers = 0;
   for (bool o : scene.outlier) outliers += o ? 1 : 0;
   const double realised = static_cast<double>(outliers) / spec.views;
-  const Estimate e = EstimateTip(scene.camera, scene.observations);
+  EstimateOptions em_all;
+  em_all.estimate_sigma_f = true;
+  const Estimate e = EstimateTip(scene.camera, scene.observations, em_all);
   ASSERT_TRUE(e.usable) << e.reason;
   // sigma_t: the ML estimate from ~75 2D residuals has a relative std of 1/sqrt(2 * 75) ~ 8 %, so
   // 0.3 px (20 %) is 2.5 std.
@@ -208,6 +210,14 @@ TEST(EstimateTip, EmRecoversSigmaAndMixing) {
   }
   EXPECT_LE(wrong, 2);
   EXPECT_LT(Error(e, scene), 2e-3);
+  // sigma_f: the false detections are uniform over the 640 x 480 image, so their mean squared
+  // distance from the centre is (640^2 + 480^2) / 12 and the circular Gaussian's sigma_f is
+  // sqrt of half that, 163 px. From ~25 false detections the estimate's relative std is about
+  // 1/sqrt(2 * 25) = 14 %: 30 % (2 std) is the tolerance.
+  std::printf("EM: sigma_f %.1f px (uniform false detections: 163)\n", e.sigma_f_px);
+  EXPECT_NEAR(e.sigma_f_px, 163.3, 0.3 * 163.3);
+  // Fixed at the half diagonal by default.
+  EXPECT_DOUBLE_EQ(EstimateTip(scene.camera, scene.observations).sigma_f_px, 400.0);
 }
 
 TEST(EstimateTip, BodySphereKeepsTheEstimateOut) {

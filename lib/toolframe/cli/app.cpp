@@ -358,6 +358,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Refuse an estimate from fewer detections");
   motion_tip_detect_cmd->add_option("--detections", motion_tip_options.detections_file,
                                     "Estimate from this detections.jsonl instead of detecting");
+  motion_tip_detect_cmd->add_flag("--em-sigma-f", motion_tip_options.em_sigma_f,
+                                  "Estimate sigma_f by EM too (default: the half diagonal)");
   motion_tip_detect_cmd->add_flag("--track", motion_tip_options.track,
                                   "Model each usable grasp's tip and track it: OUT/tracks.jsonl");
   motion_tip_detect_cmd->add_flag("--nelder-mead", motion_tip_options.nelder_mead,

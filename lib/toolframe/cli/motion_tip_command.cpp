@@ -47,7 +47,9 @@ nlohmann::json Config(const MotionTipCommandOptions& o) {
                       {"min_observations", o.min_observations},
                       {"solver", o.nelder_mead ? "nelder-mead" : "ceres"}};
   j["sigma_t_px"] = o.sigma_t_px ? nlohmann::json(*o.sigma_t_px) : nlohmann::json("em");
-  j["sigma_f_px"] = o.sigma_f_px ? nlohmann::json(*o.sigma_f_px) : nlohmann::json("image");
+  j["sigma_f_px"] = o.sigma_f_px   ? nlohmann::json(*o.sigma_f_px)
+                    : o.em_sigma_f ? nlohmann::json("em")
+                                   : nlohmann::json("half diagonal");
   j["mixing"] = o.mixing ? nlohmann::json(*o.mixing) : nlohmann::json("em");
   return j;
 }
@@ -157,6 +159,7 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
   eo.sigma_t_px = options.sigma_t_px;
   eo.sigma_f_px = options.sigma_f_px;
   eo.mixing = options.mixing;
+  eo.estimate_sigma_f = options.em_sigma_f;
   eo.prior.max_distance_m = options.prior_radius_m;
   // The robot's body for the prior (paper 2: near-zero probability inside it): the detector's hand
   // capsule as spheres along its segment, 2 cm apart.

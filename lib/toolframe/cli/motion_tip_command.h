@@ -22,6 +22,7 @@ struct MotionTipCommandOptions {
   double min_rotation_spread_deg = 10.0;
   int min_observations = 6;
   bool nelder_mead = false;  // the reference solver instead of Ceres
+  bool em_sigma_f = false;   // estimate sigma_f by EM too (tip_estimation::EstimateOptions)
   // Non-empty: estimate from these detections (a detections.jsonl of this dataset) instead of
   // detecting again; --out then gets tool.json only.
   std::string detections_file;

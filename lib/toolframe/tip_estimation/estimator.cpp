@@ -40,6 +40,7 @@ constexpr double kWallSmoothingM = 1e-4;
 constexpr double kInitialSigmaPx = 8.0;
 constexpr double kInitialMixing = 0.25;
 constexpr double kSigmaFloorPx = 0.3;
+constexpr double kSigmaFMinPx = 20.0;  // EM keeps sigma_f at least this (and 3 sigma_t)
 constexpr double kMixingMin = 1e-3, kMixingMax = 0.9;
 constexpr double kEmSigmaTolerance = 1e-4;  // relative change
 constexpr double kEmMixingTolerance = 1e-5;
@@ -695,8 +696,9 @@ Estimate EstimateTip(const camera::PinholeCamera& camera,
 
   const Data data = MakeData(camera, observations);
   const double half_diagonal = 0.5 * std::hypot(camera.width_px, camera.height_px);
-  const double sigma_f = options.sigma_f_px.value_or(half_diagonal);
+  double sigma_f = options.sigma_f_px.value_or(half_diagonal);
   const bool free_sigma = !options.sigma_t_px, free_mixing = !options.mixing;
+  const bool free_sigma_f = !options.sigma_f_px && options.estimate_sigma_f;
   const double sigma_ceiling = std::max(kSigmaFloorPx, options.max_sigma_t_px);
   double sigma_t =
       options.sigma_t_px.value_or(std::clamp(kInitialSigmaPx, kSigmaFloorPx, sigma_ceiling));
@@ -727,15 +729,23 @@ Estimate EstimateTip(const camera::PinholeCamera& camera,
                  : 0.0;
     }
   };
-  if (free_sigma || free_mixing) {
+  if (free_sigma || free_mixing || free_sigma_f) {
     for (int iteration = 0; iteration < options.max_em_iterations; ++iteration) {
       e_step();
-      double sum_w = 0, sum_we2 = 0, sum_outlier = 0;
+      double sum_w = 0, sum_we2 = 0, sum_outlier = 0, sum_outlier_d2 = 0;
       for (int i = 0; i < n; ++i) {
         sum_w += w[i];
         if (projected[i]) sum_we2 += w[i] * e[i].squaredNorm();
         sum_outlier += 1.0 - w[i];
+        sum_outlier_d2 += (1.0 - w[i]) * data.frames[i].centre_distance2;
       }
+      // sigma_f: the false detections' spread about the image centre, once there are a few of
+      // them (their expected count > 2), between 3 sigma_t (at least 20 px) and the diagonal.
+      const double new_sigma_f =
+          free_sigma_f && sum_outlier > 2.0
+              ? std::clamp(std::sqrt(sum_outlier_d2 / (2.0 * sum_outlier)),
+                           std::max(kSigmaFMinPx, 3.0 * sigma_t), 2.0 * half_diagonal)
+              : sigma_f;
       const double new_sigma =
           free_sigma ? std::clamp(sum_w > 0 ? std::sqrt(sum_we2 / (2.0 * sum_w)) : sigma_ceiling,
                                   kSigmaFloorPx, sigma_ceiling)
@@ -744,14 +754,16 @@ Estimate EstimateTip(const camera::PinholeCamera& camera,
           free_mixing ? std::clamp(sum_outlier / n, kMixingMin, kMixingMax) : mixing;
       const double sigma_change = std::abs(new_sigma - sigma_t) / sigma_t;
       const double mixing_change = std::abs(new_mixing - mixing);
+      const double sigma_f_change = std::abs(new_sigma_f - sigma_f) / sigma_f;
       sigma_t = new_sigma;
       mixing = new_mixing;
+      sigma_f = new_sigma_f;
       mix.Set(data, sigma_t, sigma_f, mixing);
       const Eigen::Vector3d previous = x;
       minimiser.Run(&x, &out.solver_iterations);
       ++out.em_iterations;
       if (sigma_change < kEmSigmaTolerance && mixing_change < kEmMixingTolerance &&
-          (x - previous).norm() < kEmPositionToleranceM) {
+          sigma_f_change < kEmSigmaTolerance && (x - previous).norm() < kEmPositionToleranceM) {
         break;
       }
     }

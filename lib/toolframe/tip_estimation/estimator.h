@@ -46,11 +46,17 @@ struct Prior {
 enum class Solver { kCeres, kNelderMead, kCeresLbfgs };
 
 struct EstimateOptions {
-  // Mixture parameters of eq. (1). Unset ones are estimated by EM (sigma_t, m) or taken from the
-  // image (sigma_f: the image's half diagonal, the spread of a uniform false detection).
+  // Mixture parameters of eq. (1). Unset sigma_t and m are estimated by EM; unset sigma_f is the
+  // image's half diagonal (the spread of a uniform false detection), or by EM with
+  // estimate_sigma_f.
   std::optional<double> sigma_t_px;  // the detection noise of true detections
   std::optional<double> sigma_f_px;  // the false detections' broad Gaussian, centred on the image
-  std::optional<double> mixing;      // m: the share of false detections
+  // Unset sigma_f_px: EM estimates it too (started at the half diagonal) when this is true; false
+  // (the default) keeps the half diagonal. Measured on motion-tip's fresh set with 30 % random
+  // false detections, EM's sigma_f let two wrong grasps through (24 and 127 mm off) that the fixed
+  // half diagonal refuses (docs/tip-estimation.md).
+  bool estimate_sigma_f = false;
+  std::optional<double> mixing;  // m: the share of false detections
   Prior prior;
   Solver solver = Solver::kCeres;
   int max_em_iterations = 30;
