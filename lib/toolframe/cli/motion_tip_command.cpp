@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "toolframe/cli/app.h"
+#include "toolframe/cli/command_util.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/json.h"
@@ -102,20 +103,9 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
            "--min-rotation-deg >= 0, --min-observations >= 2\n";
     return kExitBadInput;
   }
-  std::optional<dataset::Dataset> data;
-  try {
-    data = dataset::Dataset::Open(options.dataset_dir);
-  } catch (const InputError& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
-  }
-  std::error_code ec;
-  fs::create_directories(options.out_dir, ec);
-  if (ec) {
-    err << "error: " << options.out_dir << ": cannot create the output folder: " << ec.message()
-        << "\n";
-    return kExitBadInput;
-  }
+  const std::optional<dataset::Dataset> data =
+      OpenDatasetAndOutput(options.dataset_dir, options.out_dir, err);
+  if (!data) return kExitBadInput;
   std::vector<Detection> detections;
   if (options.detections_file.empty()) {
     detections = motion_tip::DetectAll(*data, options.detector);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "toolframe/cli/app.h"
+#include "toolframe/cli/command_util.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/numbers.h"
 #include "toolframe/dataset/dataset.h"
@@ -67,20 +68,9 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     err << "error: " << why << "\n";
     return kExitBadInput;
   }
-  std::optional<dataset::Dataset> data;
-  try {
-    data = dataset::Dataset::Open(options.dataset_dir);
-  } catch (const InputError& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
-  }
-  std::error_code ec;
-  fs::create_directories(options.out_dir, ec);
-  if (ec) {
-    err << "error: " << options.out_dir << ": cannot create the output folder: " << ec.message()
-        << "\n";
-    return kExitBadInput;
-  }
+  const std::optional<dataset::Dataset> data =
+      OpenDatasetAndOutput(options.dataset_dir, options.out_dir, err);
+  if (!data) return kExitBadInput;
   const std::vector<Detection> detections = stereo_tip::DetectAll(
       *data, options.detector,
       options.overlays ? (fs::path(options.out_dir) / "overlays").string() : "");
