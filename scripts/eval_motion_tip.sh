@@ -8,6 +8,11 @@ seed=${1:-7000}; out=${2:-/tmp/motion-eval}; count=${3:-2}
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${TOOLFRAME_BIN:-$here/build/release/apps/toolframe/toolframe}
 py=/usr/bin/python3
+if [ ! -x "$bin" ]; then
+  echo "error: $bin not found: build it (cmake --preset release && cmake --build --preset release)" \
+       "or set TOOLFRAME_BIN" >&2
+  exit 2
+fi
 mkdir -p "$out"
 i=0
 for tool in drill pencil flat-screwdriver screwdriver file allen-key machinist-hammer rubber-mallet; do
