@@ -6,6 +6,7 @@
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/json.h"
+#include "toolframe/core/json_lines.h"
 
 namespace toolframe::stereo_tip {
 namespace {
@@ -120,17 +121,11 @@ Detection DetectionFromJson(const nlohmann::json& j, const std::string& file, st
 }
 
 void WriteDetections(const std::filesystem::path& path, const std::vector<Detection>& detections) {
-  std::string text;
-  for (const Detection& d : detections) text += DetectionToJson(d).dump() + "\n";
-  WriteFileAtomic(path, text);
+  WriteJsonLines(path, detections, DetectionToJson);
 }
 
 std::vector<Detection> ReadDetections(const std::filesystem::path& path) {
-  std::vector<Detection> out;
-  ForEachJsonLine(path, [&](const nlohmann::json& j, std::size_t line) {
-    out.push_back(DetectionFromJson(j, path.string(), line));
-  });
-  return out;
+  return ReadJsonLines<Detection>(path, DetectionFromJson);
 }
 
 }  // namespace toolframe::stereo_tip
