@@ -2,8 +2,8 @@
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d video videoio)
-# PCL only for PCD reading (pcl_io); its headers stay inside dataset/cloud.cpp.
-find_package(PCL 1.12 REQUIRED COMPONENTS common io)
+# PCL for PCD reading (dataset/cloud.cpp) and normals (articulation/stages.cpp); its headers stay there.
+find_package(PCL 1.12 REQUIRED COMPONENTS common io features search kdtree)
 # Ceres for the maximum-likelihood tip (tip_estimation); its headers stay in that module's .cpp.
 if(NOT TOOLFRAME_FUZZ)
   find_package(Ceres 2 REQUIRED)

@@ -23,4 +23,12 @@ double UpperMedian(std::vector<double> values);
 // accurate also near 0 and pi, where acos of the dot product is not).
 double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 
+// Summary of error values: count, mean, median, 95th percentile (the value at rank ceil(0.95 n)),
+// maximum; all 0 for no values.
+struct Stats {
+  int n = 0;
+  double mean = 0, median = 0, p95 = 0, max = 0;
+};
+Stats ComputeStats(std::vector<double> values);
+
 }  // namespace toolframe

@@ -30,6 +30,12 @@ struct TruthFrame {
   std::optional<Eigen::Vector3d> axis_in_camera;  // unit, out of the tip
   std::map<std::string, Eigen::Vector2d> tip_px;  // image role ("left", "right", "image") -> pixel
   std::optional<HingeTruth> hinge;
+  // Articulated tools (toolframe synth flap-depth): whether the flap has depth returns (at least
+  // 10 % of its face-on area), its unit normal, and the synth's distances: l1_m from the second
+  // arm's effector to the hinge line, l2_m from the contact to it along the flap.
+  std::optional<bool> flap_visible;
+  std::optional<Eigen::Vector3d> flap_normal_in_camera;
+  std::optional<double> l1_m, l2_m;
   // Extension (toolframe synth): why a designed negative trial has no visible tip ("no bit", "tip
   // occluded", "tip out of view"); empty otherwise, also when the tip is hidden by chance.
   std::string negative;

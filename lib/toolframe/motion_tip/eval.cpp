@@ -36,21 +36,6 @@ nlohmann::ordered_json StatsJson(const Stats& s) {
 
 }  // namespace
 
-Stats ComputeStats(std::vector<double> v) {
-  Stats s;
-  s.n = static_cast<int>(v.size());
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  double sum = 0;
-  for (double x : v) sum += x;
-  s.mean = sum / static_cast<double>(v.size());
-  s.median = Median(v);
-  s.p95 = v[std::min(
-      v.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(v.size()))) - 1)];
-  s.max = v.back();
-  return s;
-}
-
 EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
                     const std::vector<Detection>& detections, const EvalOptions& options,
                     const std::vector<ToolEstimate>& tools) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "toolframe/core/numbers.h"  // Stats
 #include "toolframe/core/rigid3.h"
 #include "toolframe/dataset/truth.h"
 #include "toolframe/motion_tip/detector.h"
@@ -30,12 +31,6 @@ struct FrameEval {
   bool hit = false;         // strongest candidate within tolerance
   bool hit_any = false;     // any candidate within tolerance
 };
-
-struct Stats {
-  int n = 0;
-  double mean = 0, median = 0, p95 = 0, max = 0;
-};
-Stats ComputeStats(std::vector<double> values);
 
 struct GraspEval {
   std::string grasp;

@@ -236,7 +236,8 @@ SynthSummary WriteFlapDepthDataset(const FlapDepthOptions& options, const fs::pa
                       Eigen::Vector3f::Constant(static_cast<float>(random.Uniform(0.5, 0.8)))}};
     renderer.SetBackground(Eigen::Vector3f(0.2f, 0.2f, 0.22f));
     const SensorEffects effects = DrawSensorEffects(random);
-    const Eigen::Vector3d hinge_axis = camera_from_wiper.RotationMatrix().col(1);
+    // The flap turns by -angle about y_W: the right-handed axis of angle_rad is -y_W.
+    const Eigen::Vector3d hinge_axis = -camera_from_wiper.RotationMatrix().col(1);
     const Eigen::Vector3d hinge_point = camera_from_wiper.translation;
 
     for (int f = 0; f < options.frames; ++f, ++index) {

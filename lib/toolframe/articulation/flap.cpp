@@ -1,0 +1,465 @@
+#include "toolframe/articulation/flap.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+#include "toolframe/core/parallel.h"
+
+namespace toolframe::articulation {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+double Ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Angle between two plane normals (unsigned, normals are lines), radians.
+double LineAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized()))));
+}
+
+// The value of x + m pi (m integer) nearest to `near`.
+double NearestModPi(double x, double near) {
+  return x + kPi * std::round((near - x) / kPi);
+}
+
+void WriteOverlay(const std::filesystem::path& path, const dataset::OrganizedCloud& cloud,
+                  const std::vector<std::uint8_t>& mask, const std::vector<std::vector<int>>& parts) {
+  if (!cloud.organized()) return;
+  cv::Mat image(cloud.height, cloud.width, CV_8UC3, cv::Scalar(0, 0, 0));
+  for (int i = 0; i < cloud.width * cloud.height; ++i) {
+    const Eigen::Vector3f& p = cloud.points_in_camera[static_cast<std::size_t>(i)];
+    if (!std::isfinite(p.z())) continue;
+    const auto g = static_cast<std::uint8_t>(std::clamp(255.0 - 160.0 * p.z(), 30.0, 200.0));
+    cv::Vec3b c(g, g, g);
+    if (!cloud.rgb.empty()) {
+      const auto& rgb = cloud.rgb[static_cast<std::size_t>(i)];
+      c = cv::Vec3b(static_cast<std::uint8_t>(rgb[2] / 2), static_cast<std::uint8_t>(rgb[1] / 2),
+                    static_cast<std::uint8_t>(rgb[0] / 2));
+    }
+    if (mask[static_cast<std::size_t>(i)]) c = cv::Vec3b(255, 255, 255);  // tool, no part
+    image.at<cv::Vec3b>(i / cloud.width, i % cloud.width) = c;
+  }
+  const cv::Vec3b colours[] = {{200, 90, 30}, {30, 210, 240}, {60, 200, 60}, {200, 60, 200}, {40, 40, 230}};
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    for (int i : parts[k]) image.at<cv::Vec3b>(i / cloud.width, i % cloud.width) = colours[k % 5];
+  }
+  std::vector<std::uint8_t> bytes;
+  cv::imencode(".png", image, bytes);
+  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+// Velocity of the last `window` positions by a least-squares line in time.
+std::optional<Eigen::Vector3d> Velocity(const std::vector<std::pair<double, Eigen::Vector3d>>& history, int window) {
+  const int n = std::min<int>(window, static_cast<int>(history.size()));
+  if (n < 2) return std::nullopt;
+  double tm = 0;
+  Eigen::Vector3d pm = Eigen::Vector3d::Zero();
+  for (int i = static_cast<int>(history.size()) - n; i < static_cast<int>(history.size()); ++i) {
+    tm += history[static_cast<std::size_t>(i)].first;
+    pm += history[static_cast<std::size_t>(i)].second;
+  }
+  tm /= n, pm /= n;
+  double stt = 0;
+  Eigen::Vector3d stp = Eigen::Vector3d::Zero();
+  for (int i = static_cast<int>(history.size()) - n; i < static_cast<int>(history.size()); ++i) {
+    const double dt = history[static_cast<std::size_t>(i)].first - tm;
+    stt += dt * dt;
+    stp += dt * (history[static_cast<std::size_t>(i)].second - pm);
+  }
+  if (stt <= 0) return std::nullopt;
+  return Eigen::Vector3d(stp / stt);
+}
+
+// The plane through `points` of the cloud that lie beyond the hinge (in the hand frame).
+std::vector<int> BeyondHinge(const dataset::OrganizedCloud& cloud, const std::vector<int>& points,
+                             const Rigid3& hand_from_camera, const Eigen::Vector3d& k,
+                             const Eigen::Vector3d& axis_point, const Eigen::Vector3d& outward, double margin) {
+  std::vector<int> out;
+  for (int i : points) {
+    const Eigen::Vector3d p = hand_from_camera * cloud.points_in_camera[static_cast<std::size_t>(i)].cast<double>();
+    Eigen::Vector3d d = p - axis_point;
+    d -= k * k.dot(d);
+    if (d.dot(outward) > margin) out.push_back(i);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string FlapOptions::Problem() const {
+  if (!(crop.roi.min_m.array() < crop.roi.max_m.array()).all()) return "--roi-min/--roi-max: min must be below max";
+  for (const HandBox& b : crop.self_boxes) {
+    if (!(b.min_m.array() <= b.max_m.array()).all()) return "--self-box: min must not exceed max";
+  }
+  if (!(crop.self_padding_m >= 0) || !(crop.finger_radius_m >= 0)) return "--self-padding-m/--finger-radius-m: must be >= 0";
+  if (!(crop.max_depth_jump_m > 0)) return "--max-depth-jump-m: must be > 0";
+  if (!(normals.smoothing_px >= 1 && normals.smoothing_px <= 100)) return "--normal-smoothing-px: must be in [1, 100]";
+  if (!(normals.max_depth_change_factor > 0)) return "--max-depth-change-factor: must be > 0";
+  if (!(normals.kdtree_radius_m > 0)) return "--kdtree-radius-m: must be > 0";
+  if (clusters.min_points < 3) return "--min-part-points: must be >= 3";
+  if (bins < 3 || bins > 101) return "--bins: must be in 3..101";
+  if (!(clusters.merge_deg >= 0 && clusters.max_point_deg > 0 && clusters.max_point_deg < 90)) return "--merge-deg >= 0, --max-point-deg in (0, 90)";
+  if (!(axis.min_spread_deg > 0)) return "--min-spread-deg: must be > 0";
+  if (axis_window < 0) return "--axis-window: must be >= 0";
+  if (velocity_window < 2) return "--velocity-window: must be >= 2";
+  if (!(filter.fixed_gain >= 0 && filter.fixed_gain <= 1)) return "--kalman-gain: must be in [0, 1]";
+  if (!(filter.process_sigma_rad_per_s > 0) || !(filter.gate_sigma > 0)) return "--process-sigma-deg-per-s, --gate-sigma: must be > 0";
+  if (!(min_turn_deg > 0)) return "--min-turn-deg: must be > 0";
+  return "";
+}
+
+Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& frame, const FlapOptions& options) {
+  Perception out;
+  const auto t0 = std::chrono::steady_clock::now();
+  dataset::OrganizedCloud cloud;
+  try {
+    cloud = dataset::LoadCloud(dataset, frame);
+  } catch (const InputError& e) {
+    out.status = FrameStatus::kFailed;
+    out.reason = e.what();
+    return out;
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  out.load_ms = Ms(t0, t1);
+  const std::string where = dataset.manifest_path().string() + ": frame \"" + frame.id + "\"";
+  if (cloud.valid_points() == 0) {
+    out.status = FrameStatus::kFailed;
+    out.reason = where + ": the cloud has no finite point (all NaN or no depth)";
+    return out;
+  }
+  if (!cloud.organized() && options.normals.method != NormalMethod::kKdTree) {
+    out.status = FrameStatus::kFailed;
+    out.reason = where + ": the cloud is unorganized (height 1); the integral-image normals need an organized "
+                         "cloud (use --normals kdtree for unorganized clouds)";
+    return out;
+  }
+  const std::vector<std::uint8_t> mask =
+      ToolMask(cloud, frame.camera_from_hand, frame.contact_in_camera, frame.effector_in_camera, options.crop);
+  const auto t2 = std::chrono::steady_clock::now();
+  out.crop_ms = Ms(t1, t2);
+  out.tool_points = static_cast<int>(std::count(mask.begin(), mask.end(), std::uint8_t{1}));
+  const std::vector<Eigen::Vector3f> normals = EstimateNormals(cloud, mask, options.normals);
+  const auto t3 = std::chrono::steady_clock::now();
+  out.normals_ms = Ms(t2, t3);
+  out.histogram = BuildNormalHistogram(normals, mask, options.bins);
+  out.normals = out.histogram.total;
+  std::vector<Part> parts = SegmentParts(normals, mask, out.histogram, options.clusters);
+  const auto t4 = std::chrono::steady_clock::now();
+  out.histogram_ms = Ms(t3, t4);
+  for (Part& p : parts) {
+    const std::optional<Plane> plane = FitPlane(cloud, p.points);
+    if (!plane) continue;
+    out.parts.push_back(*plane);
+    out.part_points.push_back(std::move(p.points));
+  }
+  const auto t5 = std::chrono::steady_clock::now();
+  out.planes_ms = Ms(t4, t5);
+  if (!options.overlays.empty()) WriteOverlay(options.overlays / (frame.id + ".png"), cloud, mask, out.part_points);
+  // The parts' points stay (as indices) for splitting a single part at the hinge later.
+  return out;
+}
+
+namespace {
+
+struct GraspState {
+  bool have_handle = false;
+  bool handle_apart = false;  // the reference comes from handles seen apart from the flap
+  Eigen::Vector3d handle_normal = Eigen::Vector3d::Zero();  // hand frame, weighted sum
+  std::vector<Plane> handle_planes, flap_planes;            // hand frame
+  bool sign_fixed = false;
+  Eigen::Vector3d k_ref = Eigen::Vector3d::Zero();
+  std::vector<std::pair<double, Eigen::Vector3d>> contacts;  // (time, hand frame)
+  double max_turn = 0;
+};
+
+}  // namespace
+
+FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
+  std::vector<std::size_t> rgbd;
+  for (const dataset::Frame& f : dataset.frames()) {
+    if (dataset.manifest().SensorOf(f).type == dataset::SensorType::kRgbd) rgbd.push_back(f.index);
+  }
+  if (rgbd.empty()) throw InputError(dataset.manifest_path().string(), "/frames", "no frame of an rgbd sensor");
+  if (!options.overlays.empty()) std::filesystem::create_directories(options.overlays);
+  std::vector<Perception> seen(rgbd.size());
+  ParallelFor(rgbd.size(), options.threads, [&](std::size_t i) {
+    seen[i] = PerceiveFrame(dataset, dataset.frame(rgbd[i]), options);
+  });
+  FlapRun run;
+  run.frames.resize(rgbd.size());
+  std::vector<std::string> grasp_order;
+  std::map<std::string, std::vector<std::size_t>> by_grasp;  // record indices, time order
+  for (std::size_t i = 0; i < rgbd.size(); ++i) {
+    const dataset::Frame& f = dataset.frame(rgbd[i]);
+    FrameRecord& r = run.frames[i];
+    r.frame_id = f.id;
+    r.grasp = f.grasp;
+    r.frame_index = f.index;
+    r.time_s = static_cast<double>(f.timestamp_ns) * 1e-9;
+    r.status = seen[i].status;
+    r.reason = seen[i].reason;
+    r.tool_points = seen[i].tool_points;
+    r.parts = static_cast<int>(seen[i].parts.size());
+    r.histogram = seen[i].histogram.counts;
+    r.histogram_bins = seen[i].histogram.bins;
+    r.timings_ms = {seen[i].load_ms + seen[i].crop_ms, seen[i].normals_ms, seen[i].histogram_ms, seen[i].planes_ms, 0};
+    if (!by_grasp.count(f.grasp)) grasp_order.push_back(f.grasp);
+    by_grasp[f.grasp].push_back(i);
+  }
+  for (const std::string& grasp : grasp_order) {
+    std::vector<std::size_t>& order = by_grasp[grasp];
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return run.frames[a].time_s < run.frames[b].time_s; });
+    GraspState st;
+    FlapAngleFilter filter(options.filter);
+    GraspResult g;
+    g.grasp = grasp;
+    g.frames = static_cast<int>(order.size());
+    int rejected_in_row = 0;
+    double last_time = 0;
+    bool any_contact = false;
+    std::string first_failure;
+    HingeAxis axis;  // the latest causal estimate (hand frame)
+    for (std::size_t oi : order) {
+      const auto tt0 = std::chrono::steady_clock::now();
+      FrameRecord& r = run.frames[oi];
+      const dataset::Frame& f = dataset.frame(r.frame_index);
+      const Perception& p = seen[oi];
+      const Rigid3 hand_from_camera = f.camera_from_hand.Inverse();
+      std::optional<Eigen::Vector3d> contact;
+      if (f.contact_in_camera) {
+        contact = hand_from_camera * *f.contact_in_camera;
+        st.contacts.emplace_back(r.time_s, *contact);
+        any_contact = true;
+      }
+      if (r.status == FrameStatus::kFailed) {
+        ++g.frames_failed;
+        if (first_failure.empty()) first_failure = r.reason;
+      }
+      // Which part is the handle (its normal is fixed in the hand frame) and which the flap.
+      std::optional<Plane> handle, flap;  // hand frame
+      std::vector<Plane> parts_h;
+      for (const Plane& pl : p.parts) parts_h.push_back(TransformPlane(hand_from_camera, pl));
+      // The handle's normal is fixed in the hand frame: once known (the first frame's part nearest
+      // the hand, or its only part), every part is the handle when within split_deg of it, else
+      // the flap (the largest such).
+      if (!parts_h.empty() && !st.have_handle) {
+        std::size_t hi = 0;
+        for (std::size_t k = 1; k < parts_h.size(); ++k) {
+          if (parts_h[k].centroid.norm() < parts_h[hi].centroid.norm()) hi = k;
+        }
+        st.handle_normal = parts_h[hi].normal * parts_h[hi].inliers;
+        st.have_handle = true;
+      }
+      const double split = options.split_deg * kDeg;
+      for (const Plane& pl : parts_h) {
+        const bool is_handle = LineAngle(pl.normal, st.handle_normal) < split;
+        if (is_handle && !handle) handle = pl;
+        if (!is_handle && !flap) flap = pl;
+      }
+      if (handle && !flap) {
+        if (!axis.valid) {
+          flap = handle;  // handle and flap still parallel: one plane
+        } else {
+          // The flap parallel to the handle (or hidden): its points lie beyond the hinge.
+          Eigen::Vector3d outward = (st.contacts.empty() ? handle->centroid : st.contacts.back().second) - axis.point;
+          outward -= axis.direction * axis.direction.dot(outward);
+          if (outward.norm() > 1e-6) {
+            outward.normalize();
+            std::size_t hp = 0;
+            for (std::size_t k = 0; k < parts_h.size(); ++k) {
+              if (parts_h[k].centroid == handle->centroid) hp = k;
+            }
+            const dataset::OrganizedCloud cloud = dataset::LoadCloud(dataset, f);
+            const std::vector<int> beyond = BeyondHinge(cloud, p.part_points[hp], hand_from_camera, axis.direction, axis.point, outward, options.beyond_hinge_m);
+            if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
+              const std::optional<Plane> fp = FitPlane(cloud, beyond);
+              if (fp) {
+                flap = TransformPlane(hand_from_camera, *fp);
+                r.flap_parallel = true;
+              }
+            }
+          }
+        }
+      }
+      const bool combined = flap && handle && flap->centroid == handle->centroid;
+      if (handle && flap && !combined && !r.flap_parallel) {
+        // Only a handle seen apart from the flap refines the reference; the first such replaces
+        // the first frame's (a plane over handle and flap together, tilted by any step between
+        // their faces).
+        const Eigen::Vector3d n = handle->normal.dot(st.handle_normal) < 0 ? -handle->normal : handle->normal;
+        if (!st.handle_apart) st.handle_normal.setZero();
+        st.handle_apart = true;
+        st.handle_normal += n * handle->inliers;
+      }
+      if (handle && !combined) {
+        st.handle_planes.push_back(*handle);
+        r.handle_plane = TransformPlane(f.camera_from_hand, *handle);
+      }
+      const Eigen::Vector3d nh = st.have_handle ? Eigen::Vector3d(st.handle_normal.normalized()) : Eigen::Vector3d::UnitZ();
+      if (flap && combined) {
+        st.handle_planes.push_back(*flap);  // handle and flap as one: the direction only
+      } else if (flap) {
+        st.flap_planes.push_back(*flap);
+      }
+      if (flap) {
+        r.flap_plane = TransformPlane(f.camera_from_hand, *flap);
+        r.flap_visible = true;
+        st.max_turn = std::max(st.max_turn, LineAngle(flap->normal, nh));
+      }
+      // The causal axis.
+      if (st.flap_planes.size() >= 2) {
+        std::vector<Plane> fw = st.flap_planes, hw = st.handle_planes;
+        if (options.axis_window > 0) {
+          if (static_cast<int>(fw.size()) > options.axis_window) fw.erase(fw.begin(), fw.end() - options.axis_window);
+          if (static_cast<int>(hw.size()) > options.axis_window) hw.erase(hw.begin(), hw.end() - options.axis_window);
+        }
+        const Eigen::Vector3d near = contact ? *contact : st.flap_planes.back().centroid;
+        HingeAxis a = HingeFromPlanes(fw, hw, near, options.axis);
+        if (a.valid) {
+          if (!st.sign_fixed) {
+            // Right-handed about k, the flap's first turn away from the handle is positive.
+            const Eigen::Vector3d nf = st.flap_planes.back().normal;
+            const double raw = NearestModPi(SignedAngle(nh, nf, a.direction), 0.0);
+            if (raw < 0) a.direction = -a.direction;
+            st.sign_fixed = true;
+          } else if (a.direction.dot(st.k_ref) < 0) {
+            a.direction = -a.direction;
+          }
+          st.k_ref = a.direction;
+          axis = a;
+        }
+      }
+      r.axis_valid = axis.valid;
+      if (axis.valid) {
+        r.axis_in_hand = axis.direction;
+        r.axis_point_in_hand_m = axis.point;
+        r.axis_spread_deg = axis.spread_deg;
+      }
+      // The measurement (eq. 5's theta_m) and its variance.
+      std::optional<double> measured;
+      double variance = 0;
+      if (flap) {
+        // The handle's reference normal averages many frames: its own error is small.
+        const double sf = std::max(flap->normal_sigma_rad, 0.25 * kDeg), sh = 0.25 * kDeg;
+        if (combined) {
+          measured = 0.0;  // one plane: the split has not emerged yet
+          variance = std::pow(options.clusters.merge_deg * kDeg + 2 * kDeg, 2);
+        } else if (axis.valid) {
+          const double near = filter.initialised() ? filter.theta() : 0.0;
+          measured = NearestModPi(SignedAngle(nh, flap->normal, axis.direction), near);
+          variance = sf * sf + sh * sh;
+        } else {
+          measured = LineAngle(nh, flap->normal);
+          variance = sf * sf + sh * sh;
+        }
+      }
+      // Eq. (6): the angular velocity from the contact's velocity.
+      double theta_dot = 0;
+      if (axis.valid && contact) {
+        const std::optional<Eigen::Vector3d> v = Velocity(st.contacts, options.velocity_window);
+        if (v) theta_dot = AngularVelocity(*contact, *v, axis.direction, axis.point);
+      }
+      if (!filter.initialised()) {
+        if (measured) {
+          filter.Initialise(*measured, variance);
+          r.measurement_used = true;
+        }
+      } else {
+        filter.Predict(theta_dot, r.time_s - last_time);
+        if (measured) {
+          r.measurement_used = filter.Update(*measured, variance);
+          rejected_in_row = r.measurement_used ? 0 : rejected_in_row + 1;
+          if (rejected_in_row >= 3) {  // the prediction has lost the flap: restart on the camera
+            filter.Initialise(*measured, variance);
+            rejected_in_row = 0;
+            r.measurement_used = true;
+          }
+        }
+      }
+      last_time = r.time_s;
+      r.theta_measured_rad = measured;
+      r.theta_rad = filter.theta();
+      r.theta_sigma_rad = std::sqrt(filter.variance());
+      r.theta_dot_rad_per_s = theta_dot;
+      // The flap's normal: measured, else predicted by Rodrigues' formula from the handle's.
+      if (flap) {
+        r.flap_normal_in_camera = f.camera_from_hand.rotation * flap->normal;
+      } else if (axis.valid && filter.initialised()) {
+        r.flap_normal_in_camera = f.camera_from_hand.rotation * RotateAbout(nh, axis.direction, filter.theta());
+        r.flap_normal_predicted = true;
+      }
+      if (axis.valid && contact) {
+        const Eigen::Vector3d foot = axis.point + axis.direction * axis.direction.dot(*contact - axis.point);
+        r.l2_in_hand_m = Eigen::Vector3d(foot - *contact);
+        r.l1_in_hand_m = foot;
+      }
+      r.timings_ms[4] = Ms(tt0, std::chrono::steady_clock::now());
+      g.frames_flap_visible += r.flap_visible ? 1 : 0;
+    }
+    // The grasp's result: the axis from all its frames.
+    if (g.frames_failed == g.frames) {
+      g.reason = "no frame's cloud could be used: " + first_failure;
+    } else if (!any_contact) {
+      g.reason = "no frame gives contact_in_camera: L2 and the flap's angular velocity (eq. 6) need the finger's contact point";
+    } else if (st.max_turn < options.min_turn_deg * kDeg) {
+      g.reason = "the flap never turned more than " + std::to_string(static_cast<int>(std::ceil(st.max_turn / kDeg))) +
+                 " degrees from the handle (needs " + std::to_string(options.min_turn_deg) +
+                 "): the hinge cannot be found from planes that do not move";
+    } else {
+      Eigen::Vector3d mean_contact = Eigen::Vector3d::Zero();
+      for (const auto& c : st.contacts) mean_contact += c.second;
+      mean_contact /= static_cast<double>(st.contacts.size());
+      HingeAxis a = HingeFromPlanes(st.flap_planes, st.handle_planes, mean_contact, options.axis);
+      if (!a.valid) {
+        g.reason = "the flap's planes do not intersect in a line (spread " + std::to_string(a.spread_deg) + " degrees)";
+      } else {
+        if (st.sign_fixed && a.direction.dot(st.k_ref) < 0) a.direction = -a.direction;
+        g.usable = true;
+        g.axis_in_hand = a.direction;
+        g.axis_spread_deg = a.spread_deg;
+        g.axis_residual_m = a.residual_m;
+        g.planes_used = a.planes_used;
+        // The contact rotated back to theta = 0 (filtered angles), its robust mean (per-axis median).
+        std::vector<double> xs, ys, zs;
+        for (std::size_t oi : order) {
+          const dataset::Frame& f = dataset.frame(run.frames[oi].frame_index);
+          if (!f.contact_in_camera) continue;
+          const Eigen::Vector3d c = f.camera_from_hand.Inverse() * *f.contact_in_camera;
+          const Eigen::Vector3d c0 = a.point + RotateAbout(c - a.point, a.direction, -run.frames[oi].theta_rad);
+          xs.push_back(c0.x()), ys.push_back(c0.y()), zs.push_back(c0.z());
+        }
+        auto median = [](std::vector<double> v) {
+          std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+          return v[v.size() / 2];
+        };
+        g.contact0_in_hand_m = Eigen::Vector3d(median(xs), median(ys), median(zs));
+        const Eigen::Vector3d foot = a.point + a.direction * a.direction.dot(g.contact0_in_hand_m - a.point);
+        g.axis_point_in_hand_m = foot;
+        g.l1_in_hand_m = foot;
+        g.l2_in_hand_m = foot - g.contact0_in_hand_m;
+      }
+    }
+    bool first = true;
+    for (std::size_t oi : order) {
+      const double th = run.frames[oi].theta_rad;
+      g.theta_min_rad = first ? th : std::min(g.theta_min_rad, th);
+      g.theta_max_rad = first ? th : std::max(g.theta_max_rad, th);
+      g.theta_last_rad = th;
+      first = false;
+    }
+    run.grasps.push_back(g);
+  }
+  return run;
+}
+
+}  // namespace toolframe::articulation
