@@ -59,6 +59,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
     GraspFlapEval g;
     g.grasp = grasp;
     std::vector<double> axis_err, point_err, foot_err, eff_err, theta_err, theta_inv;
+    std::vector<double> turn_deg, all_axis_err, all_point_err;  // every frame with an estimate
     const std::vector<const FrameRecord*>& recs = by_grasp[grasp];
     const double angle0 = truth.FindFrame(recs.front()->frame_id)->hinge->angle_rad;
     // Sign of the estimated axis relative to the truth's: the final estimate's, else the last
@@ -90,6 +91,13 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
       // Truth's flap visibility when the synth wrote it, else the tracker's.
       const bool visible = t.flap_visible.value_or(r->flap_visible);
       if (!visible) theta_inv.push_back(th_err / kDeg), ++g.frames_invisible;
+      if (r->axis_valid) {
+        const Eigen::Vector3d k = f.camera_from_hand.rotation * r->axis_in_hand;
+        const Eigen::Vector3d p = f.camera_from_hand * r->axis_point_in_hand_m;
+        turn_deg.push_back(std::abs(h.angle_rad - angle0) / kDeg);
+        all_axis_err.push_back(std::acos(std::min(1.0, std::abs(k.dot(h.axis_in_camera)))) / kDeg);
+        all_point_err.push_back(DistanceToLine(p, h.point_in_camera, h.axis_in_camera) * 1000.0);
+      }
       if (std::abs(h.angle_rad - angle0) < options.turned_deg * kDeg) continue;
       ++g.frames_turned;
       if (!r->axis_valid) continue;
@@ -118,6 +126,17 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
     for (double e : point_err) point_ok += e <= options.point_tolerance_mm;
     g.axis_within_tolerance = g.frames_turned > 0 ? static_cast<double>(axis_ok) / g.frames_turned : 0.0;
     g.point_within_tolerance = g.frames_turned > 0 ? static_cast<double>(point_ok) / g.frames_turned : 0.0;
+    // Convergence: the turn of the first frame after the last one out of tolerance.
+    auto converged = [&](const std::vector<double>& err, double tol) -> std::optional<double> {
+      if (err.empty() || err.back() > tol) return std::nullopt;
+      std::size_t first = 0;
+      for (std::size_t i = 0; i < err.size(); ++i) {
+        if (err[i] > tol) first = i + 1;
+      }
+      return turn_deg[first];
+    };
+    g.axis_converged_deg = converged(all_axis_err, options.axis_tolerance_deg);
+    g.point_converged_deg = converged(all_point_err, options.point_tolerance_mm);
     g.theta_rms_deg = Rms(theta_err);
     g.theta_rms_invisible_deg = Rms(theta_inv);
     for (double e : theta_err) g.theta_max_error_deg = std::max(g.theta_max_error_deg, std::abs(e));
@@ -148,14 +167,18 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
   report.point_within_tolerance = all_turned > 0 ? static_cast<double>(all_point_ok) / all_turned : 0.0;
   report.theta_rms_deg = Rms(all_theta);
   report.theta_rms_invisible_deg = Rms(all_theta_invisible);
-  std::vector<double> fa, fp, gt;
+  std::vector<double> fa, fp, gt, ac, pc;
   for (const GraspFlapEval& g : report.grasps) {
+    if (g.axis_converged_deg) ac.push_back(*g.axis_converged_deg), ++report.grasps_axis_converged;
+    if (g.point_converged_deg) pc.push_back(*g.point_converged_deg), ++report.grasps_point_converged;
     if (g.final_usable) fa.push_back(g.final_axis_error_deg), fp.push_back(g.final_point_error_mm);
     gt.push_back(g.theta_rms_deg);
   }
   report.final_axis_error_deg = ComputeStats(fa);
   report.final_point_error_mm = ComputeStats(fp);
   report.grasp_theta_rms_deg = ComputeStats(gt);
+  report.axis_converged_deg = ComputeStats(ac);
+  report.point_converged_deg = ComputeStats(pc);
   return report;
 }
 
@@ -173,6 +196,10 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
   j["theta_rms_deg"] = r.theta_rms_deg;
   j["theta_rms_invisible_deg"] = r.theta_rms_invisible_deg;
   j["grasp_theta_rms_deg"] = StatsJson(r.grasp_theta_rms_deg);
+  j["axis_converged_turn_deg"] = StatsJson(r.axis_converged_deg);
+  j["grasps_axis_converged"] = r.grasps_axis_converged;
+  j["axis_point_converged_turn_deg"] = StatsJson(r.point_converged_deg);
+  j["grasps_axis_point_converged"] = r.grasps_point_converged;
   j["final_axis_error_deg"] = StatsJson(r.final_axis_error_deg);
   j["final_axis_point_error_mm"] = StatsJson(r.final_point_error_mm);
   nlohmann::ordered_json gs = nlohmann::ordered_json::array();
@@ -191,6 +218,8 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
                                 {"theta_rms_deg", g.theta_rms_deg},
                                 {"theta_rms_invisible_deg", g.theta_rms_invisible_deg},
                                 {"theta_max_error_deg", g.theta_max_error_deg}};
+    x["axis_converged_turn_deg"] = g.axis_converged_deg ? nlohmann::json(*g.axis_converged_deg) : nlohmann::json(nullptr);
+    x["axis_point_converged_turn_deg"] = g.point_converged_deg ? nlohmann::json(*g.point_converged_deg) : nlohmann::json(nullptr);
     if (g.has_final) {
       x["final_usable"] = g.final_usable;
       if (g.final_usable) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,9 @@ struct GraspFlapEval {
   // a miss in the pass fractions).
   Stats axis_error_deg, point_error_mm, foot_error_mm, effector_distance_error_mm;
   double axis_within_tolerance = 0, point_within_tolerance = 0;  // fractions of turned frames
+  // The turn (degrees from the first frame) from which on every frame's causal estimate is within
+  // tolerance (axis direction; axis point); nullopt when the last frame's is not.
+  std::optional<double> axis_converged_deg, point_converged_deg;
   double theta_rms_deg = 0, theta_rms_invisible_deg = 0, theta_max_error_deg = 0;
   int frames_invisible = 0;
   // The final estimate (tool.json), if given.
@@ -50,6 +54,8 @@ struct FlapEvalReport {
   double axis_within_tolerance = 0, point_within_tolerance = 0;
   double theta_rms_deg = 0, theta_rms_invisible_deg = 0;
   Stats final_axis_error_deg, final_point_error_mm, grasp_theta_rms_deg;
+  Stats axis_converged_deg, point_converged_deg;  // over the grasps that converged
+  int grasps_axis_converged = 0, grasps_point_converged = 0;
   int grasps_usable = 0;
 };
 

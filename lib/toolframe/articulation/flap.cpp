@@ -80,16 +80,17 @@ std::optional<Eigen::Vector3d> Velocity(const std::vector<std::pair<double, Eige
   return Eigen::Vector3d(stp / stt);
 }
 
-// The plane through `points` of the cloud that lie beyond the hinge (in the hand frame).
-std::vector<int> BeyondHinge(const dataset::OrganizedCloud& cloud, const std::vector<int>& points,
-                             const Rigid3& hand_from_camera, const Eigen::Vector3d& k,
-                             const Eigen::Vector3d& axis_point, const Eigen::Vector3d& outward, double margin) {
-  std::vector<int> out;
-  for (int i : points) {
-    const Eigen::Vector3d p = hand_from_camera * cloud.points_in_camera[static_cast<std::size_t>(i)].cast<double>();
+// The points (camera frame) lying more than `margin` beyond the hinge on the `outward` side
+// (hand frame).
+std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& points, const Rigid3& hand_from_camera,
+                                         const Eigen::Vector3d& k, const Eigen::Vector3d& axis_point,
+                                         const Eigen::Vector3d& outward, double margin) {
+  std::vector<Eigen::Vector3f> out;
+  for (const Eigen::Vector3f& pc : points) {
+    const Eigen::Vector3d p = hand_from_camera * pc.cast<double>();
     Eigen::Vector3d d = p - axis_point;
     d -= k * k.dot(d);
-    if (d.dot(outward) > margin) out.push_back(i);
+    if (d.dot(outward) > margin) out.push_back(pc);
   }
   return out;
 }
@@ -107,6 +108,7 @@ std::string FlapOptions::Problem() const {
   if (!(normals.max_depth_change_factor > 0)) return "--max-depth-change-factor: must be > 0";
   if (!(normals.kdtree_radius_m > 0)) return "--kdtree-radius-m: must be > 0";
   if (clusters.min_points < 3) return "--min-part-points: must be >= 3";
+  if (clusters.max_parts < 1 || clusters.max_parts > 5) return "--max-parts: must be in 1..5";
   if (bins < 3 || bins > 101) return "--bins: must be in 3..101";
   if (!(clusters.merge_deg >= 0 && clusters.max_point_deg > 0 && clusters.max_point_deg < 90)) return "--merge-deg >= 0, --max-point-deg in (0, 90)";
   if (!(axis.min_spread_deg > 0)) return "--min-spread-deg: must be > 0";
@@ -160,6 +162,7 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
     const std::optional<Plane> plane = FitPlane(cloud, p.points);
     if (!plane) continue;
     out.parts.push_back(*plane);
+    for (int i : p.points) out.part_xyz.push_back(cloud.points_in_camera[static_cast<std::size_t>(i)]);
     out.part_points.push_back(std::move(p.points));
   }
   const auto t5 = std::chrono::steady_clock::now();
@@ -180,6 +183,8 @@ struct GraspState {
   Eigen::Vector3d k_ref = Eigen::Vector3d::Zero();
   std::vector<std::pair<double, Eigen::Vector3d>> contacts;  // (time, hand frame)
   double max_turn = 0;
+  std::vector<std::size_t> processed;  // record indices of the grasp's frames so far
+  double refit_spread_deg = 0;          // the axis's spread at the last refit of the history
 };
 
 }  // namespace
@@ -224,11 +229,63 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
     GraspResult g;
     g.grasp = grasp;
     g.frames = static_cast<int>(order.size());
-    int rejected_in_row = 0;
+    std::vector<double> rejected;  // measurements gated out since the last accepted one
     double last_time = 0;
     bool any_contact = false;
     std::string first_failure;
     HingeAxis axis;  // the latest causal estimate (hand frame)
+    // The axis from the planes so far (a window of them with axis_window), its sign kept.
+    auto solve_axis = [&](const Eigen::Vector3d& near, const Eigen::Vector3d& nh) {
+      if (st.flap_planes.size() < 2) return;
+      std::vector<Plane> fw = st.flap_planes, hw = st.handle_planes;
+      if (options.axis_window > 0) {
+        if (static_cast<int>(fw.size()) > options.axis_window) fw.erase(fw.begin(), fw.end() - options.axis_window);
+        if (static_cast<int>(hw.size()) > options.axis_window) hw.erase(hw.begin(), hw.end() - options.axis_window);
+      }
+      HingeAxis a = HingeFromPlanes(fw, hw, near, options.axis);
+      if (!a.valid) return;
+      if (!st.sign_fixed) {
+        // Right-handed about k, the flap's first turn away from the handle is positive.
+        const double raw = NearestModPi(SignedAngle(nh, st.flap_planes.back().normal, a.direction), 0.0);
+        if (raw < 0) a.direction = -a.direction;
+        st.sign_fixed = true;
+      } else if (a.direction.dot(st.k_ref) < 0) {
+        a.direction = -a.direction;
+      }
+      st.k_ref = a.direction;
+      axis = a;
+    };
+    // Every processed frame's parts split at the current hinge: the points beyond it (toward that
+    // frame's contact) give its flap plane, those behind it its handle plane.
+    auto refit_history = [&]() {
+      std::vector<Plane> flaps, handles;
+      for (std::size_t hi : st.processed) {
+        const dataset::Frame& hf = dataset.frame(run.frames[hi].frame_index);
+        if (!hf.contact_in_camera || seen[hi].part_xyz.empty()) continue;
+        const Rigid3 h_from_c = hf.camera_from_hand.Inverse();
+        Eigen::Vector3d outward = h_from_c * *hf.contact_in_camera - axis.point;
+        outward -= axis.direction * axis.direction.dot(outward);
+        if (outward.norm() < 1e-6) continue;
+        outward.normalize();
+        for (const double side : {1.0, -1.0}) {
+          const std::vector<Eigen::Vector3f> pts =
+              BeyondHinge(seen[hi].part_xyz, h_from_c, axis.direction, axis.point, side * outward, options.refine_margin_m);
+          if (static_cast<int>(pts.size()) < options.clusters.min_points) continue;
+          const std::optional<Plane> fit = FitPlane(pts);
+          if (!fit) continue;
+          const Plane ph = TransformPlane(h_from_c, *fit);
+          if (side > 0) {
+            flaps.push_back(ph);
+          } else if (LineAngle(ph.normal, st.handle_normal) < options.split_deg * kDeg) {
+            handles.push_back(ph);
+          }
+        }
+      }
+      if (flaps.size() >= 2) {
+        st.flap_planes = flaps;
+        if (!handles.empty()) st.handle_planes = handles;
+      }
+    };
     for (std::size_t oi : order) {
       const auto tt0 = std::chrono::steady_clock::now();
       FrameRecord& r = run.frames[oi];
@@ -275,18 +332,40 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           outward -= axis.direction * axis.direction.dot(outward);
           if (outward.norm() > 1e-6) {
             outward.normalize();
-            std::size_t hp = 0;
-            for (std::size_t k = 0; k < parts_h.size(); ++k) {
-              if (parts_h[k].centroid == handle->centroid) hp = k;
-            }
-            const dataset::OrganizedCloud cloud = dataset::LoadCloud(dataset, f);
-            const std::vector<int> beyond = BeyondHinge(cloud, p.part_points[hp], hand_from_camera, axis.direction, axis.point, outward, options.beyond_hinge_m);
+            const std::vector<Eigen::Vector3f> beyond = BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, outward, options.beyond_hinge_m);
             if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
-              const std::optional<Plane> fp = FitPlane(cloud, beyond);
-              if (fp) {
+              const std::optional<Plane> fp = FitPlane(beyond);
+              // Parallel means parallel: anything else beyond the hinge is not the flap's face.
+              if (fp && LineAngle(hand_from_camera.rotation * fp->normal, st.handle_normal) < split) {
                 flap = TransformPlane(hand_from_camera, *fp);
                 r.flap_parallel = true;
               }
+            }
+          }
+        }
+      }
+      if (flap && handle && options.refine_flap && axis.valid && !r.flap_parallel && !st.contacts.empty()) {
+        Eigen::Vector3d outward = st.contacts.back().second - axis.point;
+        outward -= axis.direction * axis.direction.dot(outward);
+        if (outward.norm() > 1e-6) {
+          const std::vector<Eigen::Vector3f> beyond =
+              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, outward.normalized(), options.refine_margin_m);
+          if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
+            const std::optional<Plane> fp = FitPlane(beyond);
+            if (fp) {
+              const Plane refined = TransformPlane(hand_from_camera, *fp);
+              // Kept when it is the same surface, only purer: within 15 degrees of the part's.
+              if (LineAngle(refined.normal, flap->normal) < 15 * kDeg) flap = refined;
+            }
+          }
+          // The handle's side likewise (kept when it is the handle's orientation).
+          const std::vector<Eigen::Vector3f> behind =
+              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, -outward.normalized(), options.refine_margin_m);
+          if (static_cast<int>(behind.size()) >= options.clusters.min_points) {
+            const std::optional<Plane> hp = FitPlane(behind);
+            if (hp) {
+              const Plane refined = TransformPlane(hand_from_camera, *hp);
+              if (LineAngle(refined.normal, st.handle_normal) < split) handle = refined;
             }
           }
         }
@@ -307,7 +386,11 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       const Eigen::Vector3d nh = st.have_handle ? Eigen::Vector3d(st.handle_normal.normalized()) : Eigen::Vector3d::UnitZ();
       if (flap && combined) {
-        st.handle_planes.push_back(*flap);  // handle and flap as one: the direction only
+        // Handle and flap as one plane: the direction only, its normal's sigma at least 1 degree
+        // (a step between the two faces tilts it).
+        Plane c = *flap;
+        c.normal_sigma_rad = std::max(c.normal_sigma_rad, options.combined_sigma_deg * kDeg);
+        st.handle_planes.push_back(c);
       } else if (flap) {
         st.flap_planes.push_back(*flap);
       }
@@ -316,28 +399,16 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         r.flap_visible = true;
         st.max_turn = std::max(st.max_turn, LineAngle(flap->normal, nh));
       }
-      // The causal axis.
-      if (st.flap_planes.size() >= 2) {
-        std::vector<Plane> fw = st.flap_planes, hw = st.handle_planes;
-        if (options.axis_window > 0) {
-          if (static_cast<int>(fw.size()) > options.axis_window) fw.erase(fw.begin(), fw.end() - options.axis_window);
-          if (static_cast<int>(hw.size()) > options.axis_window) hw.erase(hw.begin(), hw.end() - options.axis_window);
-        }
-        const Eigen::Vector3d near = contact ? *contact : st.flap_planes.back().centroid;
-        HingeAxis a = HingeFromPlanes(fw, hw, near, options.axis);
-        if (a.valid) {
-          if (!st.sign_fixed) {
-            // Right-handed about k, the flap's first turn away from the handle is positive.
-            const Eigen::Vector3d nf = st.flap_planes.back().normal;
-            const double raw = NearestModPi(SignedAngle(nh, nf, a.direction), 0.0);
-            if (raw < 0) a.direction = -a.direction;
-            st.sign_fixed = true;
-          } else if (a.direction.dot(st.k_ref) < 0) {
-            a.direction = -a.direction;
-          }
-          st.k_ref = a.direction;
-          axis = a;
-        }
+      // The causal axis; each time the planes' spread has grown by half since the last time (the
+      // first time it is valid), the history's planes are refit with the spatial split at the
+      // hinge (pure where the normals' split mixed handle and flap), then the axis again.
+      st.processed.push_back(oi);
+      const Eigen::Vector3d near = contact ? *contact : st.flap_planes.empty() ? Eigen::Vector3d::Zero() : st.flap_planes.back().centroid;
+      solve_axis(near, nh);
+      if (axis.valid && options.refine_flap && axis.spread_deg >= 1.5 * st.refit_spread_deg) {
+        refit_history();
+        st.refit_spread_deg = std::max(axis.spread_deg, 1e-6);
+        solve_axis(near, nh);
       }
       r.axis_valid = axis.valid;
       if (axis.valid) {
@@ -355,8 +426,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           measured = 0.0;  // one plane: the split has not emerged yet
           variance = std::pow(options.clusters.merge_deg * kDeg + 2 * kDeg, 2);
         } else if (axis.valid) {
-          const double near = filter.initialised() ? filter.theta() : 0.0;
-          measured = NearestModPi(SignedAngle(nh, flap->normal, axis.direction), near);
+          const double predicted = filter.initialised() ? filter.theta() : 0.0;
+          measured = NearestModPi(SignedAngle(nh, flap->normal, axis.direction), predicted);
           variance = sf * sf + sh * sh;
         } else {
           measured = LineAngle(nh, flap->normal);
@@ -378,11 +449,20 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         filter.Predict(theta_dot, r.time_s - last_time);
         if (measured) {
           r.measurement_used = filter.Update(*measured, variance);
-          rejected_in_row = r.measurement_used ? 0 : rejected_in_row + 1;
-          if (rejected_in_row >= 3) {  // the prediction has lost the flap: restart on the camera
-            filter.Initialise(*measured, variance);
-            rejected_in_row = 0;
-            r.measurement_used = true;
+          if (r.measurement_used) {
+            rejected.clear();
+          } else {
+            rejected.push_back(*measured);
+          }
+          // Three rejected measurements in a row that agree with each other (within 5 degrees
+          // after the prediction's drift): the prediction has lost the flap; restart on the camera.
+          if (rejected.size() >= 3) {
+            const auto [lo, hi] = std::minmax_element(rejected.end() - 3, rejected.end());
+            if (*hi - *lo < 5 * kDeg + std::abs(theta_dot) * 3 * (r.time_s - last_time)) {
+              filter.Initialise(*measured, variance);
+              rejected.clear();
+              r.measurement_used = true;
+            }
           }
         }
       }

@@ -36,6 +36,13 @@ struct FlapOptions {
   // A part within this of the handle's normal (fixed in the hand frame) is the handle; any other
   // is the flap.
   double split_deg = 6.0;
+  // Once the axis is known, the flap's plane is refit to the parts' points lying more than
+  // refine_margin_m beyond the hinge (a spatial split, pure where the normals' split is mixed).
+  bool refine_flap = true;
+  // A plane over handle and flap together (before they split) constrains the axis direction with
+  // a normal sigma of at least this.
+  double combined_sigma_deg = 1.0;
+  double refine_margin_m = 0.015;
   // The flap must turn at least this far from the handle, or the grasp is "the flap never moved".
   double min_turn_deg = 10.0;
   int threads = 0;                 // 0: all cores
@@ -53,7 +60,8 @@ struct Perception {
   int normals = 0;
   NormalHistogram histogram;
   std::vector<Plane> parts;       // camera frame, largest first
-  std::vector<std::vector<int>> part_points;  // cloud indices per part (freed after use)
+  std::vector<std::vector<int>> part_points;  // cloud indices per part
+  std::vector<Eigen::Vector3f> part_xyz;      // the parts' points (camera frame), for the hinge split
   double crop_ms = 0, normals_ms = 0, histogram_ms = 0, planes_ms = 0, load_ms = 0;
 };
 

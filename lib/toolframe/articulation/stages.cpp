@@ -72,7 +72,10 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
     const Eigen::Vector3f& pc = cloud.points_in_camera[i];
     if (!Finite(pc)) continue;
     const Eigen::Vector3d ph = (r * pc + t).cast<double>();
-    if (!options.roi.Contains(ph)) continue;
+    if (!options.roi.Contains(ph)) {
+      mask[i] = 3;  // outside the region, for the leak test below
+      continue;
+    }
     bool robot = false;
     for (const HandBox& b : options.self_boxes) robot = robot || b.Contains(ph, options.self_padding_m);
     if (!robot && !options.self_mesh_samples.empty() && mesh_box.Contains(ph, options.self_padding_m)) {
@@ -84,18 +87,20 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
   }
   // Connected components on the grid; drop the small ones. When the self-filter removed anything,
   // the tool is what is attached to the robot: keep the components that touch a robot pixel
-  // (4-neighbours within attach_m in depth), then those within attach_m (3D) of a kept one.
+  // (4-neighbours within attach_m in depth), then those within join_m (3D) of a kept one.
   if (options.min_component_points > 1 && cloud.organized()) {
     const int w = cloud.width, h = cloud.height;
     std::vector<int> label(n, -1);
     std::vector<std::vector<int>> components;
     std::vector<bool> touches;
+    std::vector<int> leaks;  // pixels continuing (in depth) into points outside the region
     std::deque<int> queue;
     for (int start = 0; start < static_cast<int>(n); ++start) {
       if (mask[static_cast<std::size_t>(start)] != 1 || label[static_cast<std::size_t>(start)] >= 0) continue;
       const int id = static_cast<int>(components.size());
       components.emplace_back();
       touches.push_back(false);
+      leaks.push_back(0);
       std::vector<int>& members = components.back();
       queue.push_back(start);
       label[static_cast<std::size_t>(start)] = id;
@@ -114,6 +119,10 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
             touches.back() = touches.back() || dz < options.attach_m;
             continue;
           }
+          if (mask[uj] == 3) {
+            leaks.back() += dz < options.max_depth_jump_m ? 1 : 0;
+            continue;
+          }
           if (mask[uj] != 1 || label[uj] >= 0 || dz > options.max_depth_jump_m) continue;
           label[uj] = id;
           queue.push_back(static_cast<int>(uj));
@@ -122,19 +131,24 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
     }
     std::vector<bool> keep(components.size(), false);
     bool any_touch = false;
+    // A surface that continues beyond the region is background (a held tool lies inside it).
+    std::vector<bool> eligible(components.size());
     for (std::size_t c = 0; c < components.size(); ++c) {
-      const bool big = static_cast<int>(components[c].size()) >= options.min_component_points;
-      keep[c] = big && touches[c];
+      eligible[c] = static_cast<int>(components[c].size()) >= options.min_component_points &&
+                    leaks[c] <= options.max_leak_fraction * static_cast<double>(components[c].size());
+    }
+    for (std::size_t c = 0; c < components.size(); ++c) {
+      keep[c] = eligible[c] && touches[c];
       any_touch = any_touch || keep[c];
     }
     if (!any_touch) {
-      for (std::size_t c = 0; c < components.size(); ++c) keep[c] = static_cast<int>(components[c].size()) >= options.min_component_points;
+      for (std::size_t c = 0; c < components.size(); ++c) keep[c] = eligible[c];
     } else {
-      const float attach2 = static_cast<float>(options.attach_m * options.attach_m);
+      const float attach2 = static_cast<float>(options.join_m * options.join_m);
       for (bool grew = true; grew;) {
         grew = false;
         for (std::size_t c = 0; c < components.size(); ++c) {
-          if (keep[c] || static_cast<int>(components[c].size()) < options.min_component_points) continue;
+          if (keep[c] || !eligible[c]) continue;
           bool near = false;
           for (std::size_t a = 0; a < components.size() && !near; ++a) {
             if (!keep[a]) continue;
@@ -489,6 +503,13 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
 }
 
 std::optional<Plane> FitPlane(const dataset::OrganizedCloud& cloud, const std::vector<int>& points, int iterations) {
+  std::vector<Eigen::Vector3f> p;
+  p.reserve(points.size());
+  for (int i : points) p.push_back(cloud.points_in_camera[static_cast<std::size_t>(i)]);
+  return FitPlane(p, iterations);
+}
+
+std::optional<Plane> FitPlane(const std::vector<Eigen::Vector3f>& points, int iterations) {
   if (points.size() < 3) return std::nullopt;
   std::vector<double> weight(points.size(), 1.0);
   Plane plane;
@@ -497,13 +518,13 @@ std::optional<Plane> FitPlane(const dataset::OrganizedCloud& cloud, const std::v
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (std::size_t k = 0; k < points.size(); ++k) {
       wsum += weight[k];
-      mean += weight[k] * cloud.points_in_camera[static_cast<std::size_t>(points[k])].cast<double>();
+      mean += weight[k] * points[k].cast<double>();
     }
     if (wsum <= 0) return std::nullopt;
     mean /= wsum;
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
     for (std::size_t k = 0; k < points.size(); ++k) {
-      const Eigen::Vector3d d = cloud.points_in_camera[static_cast<std::size_t>(points[k])].cast<double>() - mean;
+      const Eigen::Vector3d d = points[k].cast<double>() - mean;
       cov += weight[k] * d * d.transpose();
     }
     cov /= wsum;
@@ -518,7 +539,7 @@ std::optional<Plane> FitPlane(const dataset::OrganizedCloud& cloud, const std::v
     // Residuals, the robust scale, the weights.
     std::vector<double> res(points.size());
     for (std::size_t k = 0; k < points.size(); ++k) {
-      res[k] = std::abs(normal.dot(cloud.points_in_camera[static_cast<std::size_t>(points[k])].cast<double>()) - plane.offset_m);
+      res[k] = std::abs(normal.dot(points[k].cast<double>()) - plane.offset_m);
     }
     std::vector<double> sorted = res;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());

@@ -38,9 +38,14 @@ struct CropOptions {
   // differ by less than this): components smaller than `min_component_points` are dropped.
   double max_depth_jump_m = 0.01;
   int min_component_points = 150;
-  // With a self-filter: the components touching the robot's points (within this in depth), and
-  // those within this (3D) of a kept one, are the tool; the rest is background (docs/flap.md).
+  // With a self-filter: the components touching the robot's points (within attach_m in depth),
+  // and those within join_m (3D) of a kept one, are the tool; the rest is background
+  // (docs/flap.md).
   double attach_m = 0.03;
+  double join_m = 0.01;
+  // A component with more than this fraction of its points next to (and depth-continuous with)
+  // points outside the region continues beyond it: background, dropped.
+  double max_leak_fraction = 0.01;
 };
 
 // 1 for the tool's points (finite, inside the region, not the robot's, in a large enough
@@ -129,6 +134,7 @@ struct Plane {
 };
 // Least squares by PCA, reweighted (Tukey, c = 3 x 1.4826 MAD, at least 1 mm) `iterations` times.
 // nullopt for fewer than 3 points or a degenerate (collinear) set.
+std::optional<Plane> FitPlane(const std::vector<Eigen::Vector3f>& points, int iterations = 4);
 std::optional<Plane> FitPlane(const dataset::OrganizedCloud& cloud, const std::vector<int>& points,
                               int iterations = 4);
 Plane TransformPlane(const Rigid3& b_from_a, const Plane& plane_in_a);

@@ -44,6 +44,7 @@ nlohmann::json Config(const FlapOptions& o, const std::string& self_mesh) {
           {"max_depth_change_factor", o.normals.max_depth_change_factor},
           {"bins", o.bins},
           {"min_part_points", o.clusters.min_points},
+          {"max_parts", o.clusters.max_parts},
           {"merge_deg", o.clusters.merge_deg},
           {"max_point_deg", o.clusters.max_point_deg},
           {"min_spread_deg", o.axis.min_spread_deg},
@@ -133,6 +134,7 @@ FlapCommands::FlapCommands(CLI::App& app, CLI::App& eval) : state_(std::make_uni
   c->add_option("--kdtree-radius-m", o.normals.kdtree_radius_m, "k-d tree normals: neighbourhood radius, m");
   c->add_option("--bins", o.bins, "Normal histogram bins per axis (paper 3: 11)");
   c->add_option("--min-part-points", o.clusters.min_points, "A part has at least this many points");
+  c->add_option("--max-parts", o.clusters.max_parts, "Largest histogram blobs kept as parts (2: handle and flap)");
   c->add_option("--merge-deg", o.clusters.merge_deg, "Parts whose mean normals are closer are one");
   c->add_option("--max-point-deg", o.clusters.max_point_deg, "Points farther from their part's normal are dropped");
   c->add_option("--min-spread-deg", o.axis.min_spread_deg, "The flap's planes must span this to define the hinge");
@@ -306,6 +308,11 @@ int FlapCommands::State::RunEval(std::ostream& out, std::ostream& err) {
           << "  axis point error: median " << FormatFixed(report.point_error_mm.median, 2) << ", p95 "
           << FormatFixed(report.point_error_mm.p95, 2) << " mm; within " << eval_options.point_tolerance_mm << " mm: "
           << FormatFixed(100 * report.point_within_tolerance, 1) << " %\n"
+          << "  converged (every later frame within tolerance): axis in " << report.grasps_axis_converged << "/"
+          << report.grasps.size() << " grasps, median turn " << FormatFixed(report.axis_converged_deg.median, 1) << " deg, max "
+          << FormatFixed(report.axis_converged_deg.max, 1) << "; point in " << report.grasps_point_converged << "/" << report.grasps.size()
+          << ", median turn " << FormatFixed(report.point_converged_deg.median, 1) << " deg, max "
+          << FormatFixed(report.point_converged_deg.max, 1) << "\n"
           << "  L1/L2 error: median " << FormatFixed(report.foot_error_mm.median, 2) << ", p95 " << FormatFixed(report.foot_error_mm.p95, 2)
           << " mm\n"
           << "  theta RMS: " << FormatFixed(report.theta_rms_deg, 2) << " deg (invisible frames "
