@@ -38,3 +38,12 @@ target_link_libraries(toolframe_motion_tip_bench PRIVATE toolframe::motion_tip t
   benchmark::benchmark opencv_imgcodecs)
 target_compile_definitions(toolframe_motion_tip_bench PRIVATE TOOLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 toolframe_warnings(toolframe_motion_tip_bench)
+add_executable(toolframe_articulation_bench articulation_bench.cpp)
+target_link_libraries(toolframe_articulation_bench PRIVATE toolframe::articulation toolframe::dataset
+  benchmark::benchmark)
+target_compile_definitions(toolframe_articulation_bench PRIVATE TOOLFRAME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+toolframe_warnings(toolframe_articulation_bench)
+add_executable(toolframe_articulation_normals_compare articulation_normals_compare.cpp)
+target_link_libraries(toolframe_articulation_normals_compare PRIVATE toolframe::articulation
+  toolframe::dataset opencv_imgcodecs)
+toolframe_warnings(toolframe_articulation_normals_compare)

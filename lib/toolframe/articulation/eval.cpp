@@ -53,12 +53,12 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
     by_grasp[r.grasp].push_back(&r);
   }
   FlapEvalReport report;
-  std::vector<double> all_axis, all_point, all_foot, all_theta, all_theta_invisible;
+  std::vector<double> all_axis, all_point, all_foot, all_theta, all_theta_invisible, all_theta_causal;
   int all_turned = 0, all_axis_ok = 0, all_point_ok = 0;
   for (const std::string& grasp : order) {
     GraspFlapEval g;
     g.grasp = grasp;
-    std::vector<double> axis_err, point_err, foot_err, eff_err, theta_err, theta_inv;
+    std::vector<double> axis_err, point_err, foot_err, eff_err, theta_err, theta_inv, theta_causal;
     std::vector<double> turn_deg, all_axis_err, all_point_err;  // every frame with an estimate
     const std::vector<const FrameRecord*>& recs = by_grasp[grasp];
     const double angle0 = truth.FindFrame(recs.front()->frame_id)->hinge->angle_rad;
@@ -88,6 +88,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
       ++g.frames;
       const double th_err = sign * r->theta_rad - h.angle_rad;
       theta_err.push_back(th_err / kDeg);
+      theta_causal.push_back((sign * r->theta_causal_rad - h.angle_rad) / kDeg);
       // Truth's flap visibility when the synth wrote it, else the tracker's.
       const bool visible = t.flap_visible.value_or(r->flap_visible);
       if (!visible) theta_inv.push_back(th_err / kDeg), ++g.frames_invisible;
@@ -138,6 +139,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
     g.axis_converged_deg = converged(all_axis_err, options.axis_tolerance_deg);
     g.point_converged_deg = converged(all_point_err, options.point_tolerance_mm);
     g.theta_rms_deg = Rms(theta_err);
+    g.theta_causal_rms_deg = Rms(theta_causal);
     g.theta_rms_invisible_deg = Rms(theta_inv);
     for (double e : theta_err) g.theta_max_error_deg = std::max(g.theta_max_error_deg, std::abs(e));
     if (fin) {
@@ -156,6 +158,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
     all_point.insert(all_point.end(), point_err.begin(), point_err.end());
     all_foot.insert(all_foot.end(), foot_err.begin(), foot_err.end());
     all_theta.insert(all_theta.end(), theta_err.begin(), theta_err.end());
+    all_theta_causal.insert(all_theta_causal.end(), theta_causal.begin(), theta_causal.end());
     all_theta_invisible.insert(all_theta_invisible.end(), theta_inv.begin(), theta_inv.end());
     all_turned += g.frames_turned, all_axis_ok += axis_ok, all_point_ok += point_ok;
     report.grasps.push_back(g);
@@ -166,6 +169,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
   report.axis_within_tolerance = all_turned > 0 ? static_cast<double>(all_axis_ok) / all_turned : 0.0;
   report.point_within_tolerance = all_turned > 0 ? static_cast<double>(all_point_ok) / all_turned : 0.0;
   report.theta_rms_deg = Rms(all_theta);
+  report.theta_causal_rms_deg = Rms(all_theta_causal);
   report.theta_rms_invisible_deg = Rms(all_theta_invisible);
   std::vector<double> fa, fp, gt, ac, pc;
   for (const GraspFlapEval& g : report.grasps) {
@@ -195,6 +199,7 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
   j["l1_l2_error_mm"] = StatsJson(r.foot_error_mm);
   j["theta_rms_deg"] = r.theta_rms_deg;
   j["theta_rms_invisible_deg"] = r.theta_rms_invisible_deg;
+  j["theta_causal_rms_deg"] = r.theta_causal_rms_deg;
   j["grasp_theta_rms_deg"] = StatsJson(r.grasp_theta_rms_deg);
   j["axis_converged_turn_deg"] = StatsJson(r.axis_converged_deg);
   j["grasps_axis_converged"] = r.grasps_axis_converged;
@@ -217,6 +222,7 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
                                 {"effector_distance_error_mm", StatsJson(g.effector_distance_error_mm)},
                                 {"theta_rms_deg", g.theta_rms_deg},
                                 {"theta_rms_invisible_deg", g.theta_rms_invisible_deg},
+                                {"theta_causal_rms_deg", g.theta_causal_rms_deg},
                                 {"theta_max_error_deg", g.theta_max_error_deg}};
     x["axis_converged_turn_deg"] = g.axis_converged_deg ? nlohmann::json(*g.axis_converged_deg) : nlohmann::json(nullptr);
     x["axis_point_converged_turn_deg"] = g.point_converged_deg ? nlohmann::json(*g.point_converged_deg) : nlohmann::json(nullptr);

@@ -41,6 +41,7 @@ struct GraspFlapEval {
   // tolerance (axis direction; axis point); nullopt when the last frame's is not.
   std::optional<double> axis_converged_deg, point_converged_deg;
   double theta_rms_deg = 0, theta_rms_invisible_deg = 0, theta_max_error_deg = 0;
+  double theta_causal_rms_deg = 0;  // the causal filter's angles (records' theta_causal_rad)
   int frames_invisible = 0;
   // The final estimate (tool.json), if given.
   bool has_final = false, final_usable = false;
@@ -52,7 +53,7 @@ struct FlapEvalReport {
   // Over all grasps' frames.
   Stats axis_error_deg, point_error_mm, foot_error_mm;
   double axis_within_tolerance = 0, point_within_tolerance = 0;
-  double theta_rms_deg = 0, theta_rms_invisible_deg = 0;
+  double theta_rms_deg = 0, theta_rms_invisible_deg = 0, theta_causal_rms_deg = 0;
   Stats final_axis_error_deg, final_point_error_mm, grasp_theta_rms_deg;
   Stats axis_converged_deg, point_converged_deg;  // over the grasps that converged
   int grasps_axis_converged = 0, grasps_point_converged = 0;

@@ -80,8 +80,8 @@ std::optional<Eigen::Vector3d> Velocity(const std::vector<std::pair<double, Eige
   return Eigen::Vector3d(stp / stt);
 }
 
-// The points (camera frame) lying more than `margin` beyond the hinge on the `outward` side
-// (hand frame).
+// The points (camera frame) lying more than `margin` beyond the hinge in the direction `outward`
+// (hand frame, perpendicular to k), within 1.2 cm + 0.3 x their distance of that ray.
 std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& points, const Rigid3& hand_from_camera,
                                          const Eigen::Vector3d& k, const Eigen::Vector3d& axis_point,
                                          const Eigen::Vector3d& outward, double margin) {
@@ -90,7 +90,11 @@ std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& poi
     const Eigen::Vector3d p = hand_from_camera * pc.cast<double>();
     Eigen::Vector3d d = p - axis_point;
     d -= k * k.dot(d);
-    if (d.dot(outward) > margin) out.push_back(pc);
+    // Within a wedge about `outward` (the part's direction from the hinge), not just the half
+    // space: past 90 degrees the handle's far end lies in the flap's half space too.
+    const double along = d.dot(outward);
+    const double across = (d - along * outward).norm();
+    if (along > margin && across < 0.012 + 0.3 * along) out.push_back(pc);
   }
   return out;
 }
@@ -186,6 +190,97 @@ struct GraspState {
   std::vector<std::size_t> processed;  // record indices of the grasp's frames so far
   double refit_spread_deg = 0;          // the axis's spread at the last refit of the history
 };
+
+// The offline pass (FlapOptions::smooth): every frame's flap plane split at the final hinge,
+// its angle about the final axis from the handle's normal, the Kalman filter forward with eq. (6)'s
+// velocity and the Rauch-Tung-Striebel smoother backward. Writes theta_rad and theta_sigma_rad;
+// the causal values stay in theta_causal_rad.
+void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>& seen,
+                  const std::vector<std::size_t>& order, const HingeAxis& a, const Eigen::Vector3d& nh,
+                  const FlapOptions& options, std::vector<FrameRecord>* records) {
+  // The handle's reference normal: the causal pass's (handles seen apart from the flap). The strip
+  // of handle between the hand and the hinge is too narrow for a refit behind the final hinge.
+  const std::size_t n = order.size();
+  std::vector<double> xf(n), pf(n), xp(n), pp(n), dt(n, 0.0);
+  FlapAngleFilter filter(options.filter);
+  std::vector<std::pair<double, Eigen::Vector3d>> contacts;
+  std::vector<double> rejected;
+  double last_time = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    FrameRecord& r = (*records)[order[i]];
+    r.theta_causal_rad = r.theta_rad;
+    const dataset::Frame& f = dataset.frame(r.frame_index);
+    const Rigid3 h_from_c = f.camera_from_hand.Inverse();
+    std::optional<Eigen::Vector3d> contact;
+    if (f.contact_in_camera) {
+      contact = h_from_c * *f.contact_in_camera;
+      contacts.emplace_back(r.time_s, *contact);
+    }
+    std::optional<double> measured;
+    double variance = 0;
+    if (contact && !seen[order[i]].part_xyz.empty()) {
+      Eigen::Vector3d outward = *contact - a.point;
+      outward -= a.direction * a.direction.dot(outward);
+      if (outward.norm() > 1e-6) {
+        const std::vector<Eigen::Vector3f> pts =
+            BeyondHinge(seen[order[i]].part_xyz, h_from_c, a.direction, a.point, outward.normalized(), options.refine_margin_m);
+        if (static_cast<int>(pts.size()) >= options.clusters.min_points) {
+          if (const std::optional<Plane> fit = FitPlane(pts)) {
+            const Plane ph = TransformPlane(h_from_c, *fit);
+            const double predicted = filter.initialised() ? filter.theta() : 0.0;
+            measured = NearestModPi(SignedAngle(nh, ph.normal, a.direction), predicted);
+            const double sf = std::max(ph.normal_sigma_rad, 0.25 * kDeg);
+            variance = sf * sf + 0.25 * kDeg * 0.25 * kDeg;
+          }
+        }
+      }
+    }
+    double theta_dot = 0;
+    if (contact) {
+      if (const std::optional<Eigen::Vector3d> v = Velocity(contacts, options.velocity_window)) {
+        theta_dot = AngularVelocity(*contact, *v, a.direction, a.point);
+      }
+    }
+    if (!filter.initialised()) {
+      if (measured) filter.Initialise(*measured, variance);
+      else filter.Initialise(0.0, 1.0);  // nothing seen yet: a wide prior
+    } else {
+      dt[i] = r.time_s - last_time;
+      filter.Predict(theta_dot, dt[i]);
+      xp[i] = filter.theta(), pp[i] = filter.variance();
+      if (measured) {
+        if (filter.Update(*measured, variance)) {
+          rejected.clear();
+        } else {
+          rejected.push_back(*measured);
+          if (rejected.size() >= 3) {
+            const auto [lo, hi] = std::minmax_element(rejected.end() - 3, rejected.end());
+            if (*hi - *lo < 5 * kDeg) {
+              filter.Initialise(*measured, variance);
+              rejected.clear();
+            }
+          }
+        }
+      }
+    }
+    if (i == 0) xp[i] = filter.theta(), pp[i] = filter.variance();
+    xf[i] = filter.theta(), pf[i] = filter.variance();
+    last_time = r.time_s;
+  }
+  // Backward: x_s(i) = x_f(i) + C (x_s(i+1) - x_p(i+1)), C = P_f(i) / P_p(i+1).
+  std::vector<double> xs = xf, ps = pf;
+  for (std::size_t i = n - 1; i-- > 0;) {
+    const double c = pp[i + 1] > 0 ? pf[i] / pp[i + 1] : 0.0;
+    xs[i] = xf[i] + c * (xs[i + 1] - xp[i + 1]);
+    ps[i] = pf[i] + c * c * (ps[i + 1] - pp[i + 1]);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    FrameRecord& r = (*records)[order[i]];
+    r.theta_rad = xs[i];
+    r.theta_sigma_rad = std::sqrt(std::max(0.0, ps[i]));
+    r.smoothed = true;
+  }
+}
 
 }  // namespace
 
@@ -499,7 +594,12 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       Eigen::Vector3d mean_contact = Eigen::Vector3d::Zero();
       for (const auto& c : st.contacts) mean_contact += c.second;
       mean_contact /= static_cast<double>(st.contacts.size());
+      if (axis.valid && options.refine_flap) refit_history();  // pure planes for the final fit
       HingeAxis a = HingeFromPlanes(st.flap_planes, st.handle_planes, mean_contact, options.axis);
+      if (a.valid && options.smooth) {
+        if (st.sign_fixed && a.direction.dot(st.k_ref) < 0) a.direction = -a.direction;
+        SmoothAngles(dataset, seen, order, a, st.handle_normal.normalized(), options, &run.frames);
+      }
       if (!a.valid) {
         g.reason = "the flap's planes do not intersect in a line (spread " + std::to_string(a.spread_deg) + " degrees)";
       } else {

@@ -42,6 +42,10 @@ struct FlapOptions {
   // A plane over handle and flap together (before they split) constrains the axis direction with
   // a normal sigma of at least this.
   double combined_sigma_deg = 1.0;
+  // Offline: after the grasp, every frame's angle again with the final axis (the flap split at
+  // the hinge), filtered forward and smoothed backward (Rauch-Tung-Striebel); false: the causal
+  // filter's angles (paper 3's online estimate) only.
+  bool smooth = true;
   double refine_margin_m = 0.015;
   // The flap must turn at least this far from the handle, or the grasp is "the flap never moved".
   double min_turn_deg = 10.0;
@@ -85,6 +89,8 @@ struct FrameRecord {
   std::optional<double> theta_measured_rad;
   bool measurement_used = false;
   double theta_rad = 0, theta_sigma_rad = 0, theta_dot_rad_per_s = 0;
+  double theta_causal_rad = 0;  // the causal filter's (eqs. 4-5 online); theta_rad when not smoothed
+  bool smoothed = false;        // theta_rad is the offline smoother's
   std::optional<Eigen::Vector3d> l1_in_hand_m, l2_in_hand_m;
   std::array<double, 5> timings_ms{};  // load+crop, normals, histogram+segmentation, planes, track
   std::vector<int> histogram;          // bins x bins counts

@@ -48,6 +48,8 @@ nlohmann::ordered_json FrameRecordToJson(const FrameRecord& r) {
   if (r.theta_measured_rad) j["theta_measured_rad"] = *r.theta_measured_rad;
   j["measurement_used"] = r.measurement_used;
   j["theta_rad"] = r.theta_rad;
+  j["theta_causal_rad"] = r.smoothed ? r.theta_causal_rad : r.theta_rad;
+  j["smoothed"] = r.smoothed;
   j["theta_sigma_rad"] = r.theta_sigma_rad;
   j["theta_dot_rad_per_s"] = r.theta_dot_rad_per_s;
   if (r.l1_in_hand_m) j["l1_in_hand_m"] = Vec(*r.l1_in_hand_m);
@@ -80,6 +82,9 @@ FrameRecord FrameRecordFromJson(const nlohmann::json& record, const std::string&
     r.axis_spread_deg = j.At("axis_spread_deg").Number();
   }
   r.theta_rad = j.At("theta_rad").Number();
+  r.theta_causal_rad = r.theta_rad;
+  if (const auto c = j.Find("theta_causal_rad")) r.theta_causal_rad = c->Number();
+  if (const auto c = j.Find("smoothed")) r.smoothed = c->Bool();
   r.theta_sigma_rad = j.At("theta_sigma_rad").Number();
   if (const auto m = j.Find("theta_measured_rad")) r.theta_measured_rad = m->Number();
   if (const auto v = j.Find("l1_in_hand_m")) r.l1_in_hand_m = v->Vector3();

@@ -71,7 +71,7 @@ std::string NormalMethodName(NormalMethod method);
 std::optional<NormalMethod> ParseNormalMethod(const std::string& name);
 
 struct NormalOptions {
-  NormalMethod method = NormalMethod::kIntegralCovariance;
+  NormalMethod method = NormalMethod::kIntegralAverage3dGradient;  // docs/flap-normals.md
   double smoothing_px = 20.0;             // integral image: the window's size
   double max_depth_change_factor = 0.02;  // integral image: no smoothing across larger jumps
   double kdtree_radius_m = 0.015;         // k-d tree: the neighbourhood's radius

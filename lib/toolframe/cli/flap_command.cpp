@@ -54,7 +54,8 @@ nlohmann::json Config(const FlapOptions& o, const std::string& self_mesh) {
           {"kalman_gain", o.filter.fixed_gain > 0 ? nlohmann::json(o.filter.fixed_gain) : nlohmann::json("from variances")},
           {"process_sigma_deg_per_s", o.filter.process_sigma_rad_per_s / kDeg},
           {"gate_sigma", o.filter.gate_sigma},
-          {"min_turn_deg", o.min_turn_deg}};
+          {"min_turn_deg", o.min_turn_deg},
+          {"theta", o.smooth ? "smoothed offline (final axis)" : "causal filter"}};
 }
 
 // The tool: parent the hand, child the flap's contact frame at theta = 0 (origin the contact point
@@ -95,8 +96,9 @@ struct FlapCommands::State {
   std::vector<double> roi_min, roi_max;
   std::vector<std::string> self_boxes;
   double self_mesh_scale = 1.0;
-  std::string normals = "integral-covariance";
+  std::string normals = "integral-3d-gradient";
   std::string overlays;
+  bool causal = false;
   double process_sigma_deg = 0.15 / kDeg;
   // eval
   std::string records_file, tool_file, eval_out;
@@ -127,7 +129,7 @@ FlapCommands::FlapCommands(CLI::App& app, CLI::App& eval) : state_(std::make_uni
   c->add_option("--finger-radius-m", o.crop.finger_radius_m, "The finger capsule (contact to effector) radius, m; 0: off");
   c->add_option("--max-depth-jump-m", o.crop.max_depth_jump_m, "Connected components: largest depth step, m");
   c->add_option("--min-component-points", o.crop.min_component_points, "Connected components: smallest kept");
-  c->add_option("--normals", s.normals, "integral-covariance, integral-3d-gradient, integral-depth-change or kdtree")
+  c->add_option("--normals", s.normals, "integral-3d-gradient (default), integral-covariance, integral-depth-change or kdtree")
       ->check(CLI::IsMember({"integral-covariance", "integral-3d-gradient", "integral-depth-change", "kdtree"}));
   c->add_option("--normal-smoothing-px", o.normals.smoothing_px, "Integral image: window size, px");
   c->add_option("--max-depth-change-factor", o.normals.max_depth_change_factor, "Integral image: depth change factor");
@@ -146,6 +148,7 @@ FlapCommands::FlapCommands(CLI::App& app, CLI::App& eval) : state_(std::make_uni
   c->add_option("--process-sigma-deg-per-s", s.process_sigma_deg, "Angle filter: process noise, deg/sqrt(s)");
   c->add_option("--gate-sigma", o.filter.gate_sigma, "Angle filter: measurements beyond this many sigma are rejected");
   c->add_option("--min-turn-deg", o.min_turn_deg, "The flap must turn this far, else the grasp is unusable");
+  c->add_flag("--causal", s.causal, "theta_rad is the causal filter's (no offline smoothing pass)");
   c->add_option("--overlays", s.overlays, "Write a PNG per frame coloured by part there");
 
   CLI::App* e = eval.add_subcommand("flap", "Hinge axis, axis point, L1/L2 and flap angle errors");
@@ -192,6 +195,7 @@ int FlapCommands::State::RunFlap(std::ostream& out, std::ostream& err) {
   o.normals.method = *articulation::ParseNormalMethod(normals);
   o.filter.process_sigma_rad_per_s = process_sigma_deg * kDeg;
   o.overlays = overlays;
+  o.smooth = !causal;
   if (const std::string why = o.Problem(); !why.empty()) {
     err << "error: " << why << "\n";
     return kExitBadInput;
@@ -316,7 +320,8 @@ int FlapCommands::State::RunEval(std::ostream& out, std::ostream& err) {
           << "  L1/L2 error: median " << FormatFixed(report.foot_error_mm.median, 2) << ", p95 " << FormatFixed(report.foot_error_mm.p95, 2)
           << " mm\n"
           << "  theta RMS: " << FormatFixed(report.theta_rms_deg, 2) << " deg (invisible frames "
-          << FormatFixed(report.theta_rms_invisible_deg, 2) << " deg); per grasp max " << FormatFixed(report.grasp_theta_rms_deg.max, 2) << "\n";
+          << FormatFixed(report.theta_rms_invisible_deg, 2) << " deg); per grasp max " << FormatFixed(report.grasp_theta_rms_deg.max, 2)
+          << "; causal filter " << FormatFixed(report.theta_causal_rms_deg, 2) << " deg\n";
       if (!tool_file.empty()) {
         out << "  final axis error: median " << FormatFixed(report.final_axis_error_deg.median, 2) << ", max "
             << FormatFixed(report.final_axis_error_deg.max, 2) << " deg; point median " << FormatFixed(report.final_point_error_mm.median, 2)
