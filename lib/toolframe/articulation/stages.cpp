@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <tuple>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
@@ -403,12 +404,25 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
       }
     }
   }
+  // Persistence order: the highest saddles first; a merged blob's peak is its higher one, so a small
+  // blob between two large ones joins one of them without bridging the two.
+  std::vector<std::tuple<int, int, int>> pairs;  // (saddle, a, b)
   for (int a = 0; a < nblobs; ++a) {
     for (int b = a + 1; b < nblobs; ++b) {
       const int s = std::max(saddle[static_cast<std::size_t>(a * nblobs + b)], saddle[static_cast<std::size_t>(b * nblobs + a)]);
-      if (s > 0 && 2 * s >= std::min(peak[static_cast<std::size_t>(a)], peak[static_cast<std::size_t>(b)])) {
-        parent[static_cast<std::size_t>(root(b))] = root(a);
-      }
+      if (s > 0) pairs.emplace_back(s, a, b);
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const auto& x, const auto& y) { return std::get<0>(x) > std::get<0>(y); });
+  std::vector<int> root_peak = peak;
+  for (const auto& [s, a, b] : pairs) {
+    const int ra = root(a), rb = root(b);
+    if (ra == rb) continue;
+    const int pa = root_peak[static_cast<std::size_t>(ra)], pb = root_peak[static_cast<std::size_t>(rb)];
+    if (2 * s >= std::min(pa, pb)) {
+      const int keep = pa >= pb ? ra : rb, gone = pa >= pb ? rb : ra;
+      parent[static_cast<std::size_t>(gone)] = keep;
+      root_peak[static_cast<std::size_t>(keep)] = std::max(pa, pb);
     }
   }
   // The merged blobs' masses; keep the two largest with enough points.
