@@ -166,6 +166,7 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
     const std::optional<Plane> plane = FitPlane(cloud, p.points);
     if (!plane) continue;
     out.parts.push_back(*plane);
+    out.part_begin.push_back(out.part_xyz.size());
     for (int i : p.points) out.part_xyz.push_back(cloud.points_in_camera[static_cast<std::size_t>(i)]);
     out.part_points.push_back(std::move(p.points));
   }
@@ -402,21 +403,34 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       std::vector<Plane> parts_h;
       for (const Plane& pl : p.parts) parts_h.push_back(TransformPlane(hand_from_camera, pl));
       // The handle's normal is fixed in the hand frame: once known (the first frame's part nearest
-      // the hand, or its only part), every part is the handle when within split_deg of it, else
-      // the flap (the largest such).
+      // the hand among the large ones, or its only part), every part is the handle when within
+      // split_deg of it, else the flap: the largest such that the finger touches (a point within
+      // flap_contact_m of the contact), when the frame gives the contact.
       if (!parts_h.empty() && !st.have_handle) {
         std::size_t hi = 0;
         for (std::size_t k = 1; k < parts_h.size(); ++k) {
-          if (parts_h[k].centroid.norm() < parts_h[hi].centroid.norm()) hi = k;
+          const bool large = parts_h[k].inliers >= 0.3 * parts_h[0].inliers;
+          if (large && parts_h[k].centroid.norm() < parts_h[hi].centroid.norm()) hi = k;
         }
         st.handle_normal = parts_h[hi].normal * parts_h[hi].inliers;
         st.have_handle = true;
       }
+      auto touched = [&](std::size_t k) {
+        if (!f.contact_in_camera) return true;
+        const std::size_t b = p.part_begin[k], e = k + 1 < p.part_begin.size() ? p.part_begin[k + 1] : p.part_xyz.size();
+        const Eigen::Vector3f c = f.contact_in_camera->cast<float>();
+        const float r2 = static_cast<float>(options.flap_contact_m * options.flap_contact_m);
+        for (std::size_t i = b; i < e; ++i) {
+          if ((p.part_xyz[i] - c).squaredNorm() < r2) return true;
+        }
+        return false;
+      };
       const double split = options.split_deg * kDeg;
-      for (const Plane& pl : parts_h) {
+      for (std::size_t k = 0; k < parts_h.size(); ++k) {
+        const Plane& pl = parts_h[k];
         const bool is_handle = LineAngle(pl.normal, st.handle_normal) < split;
         if (is_handle && !handle) handle = pl;
-        if (!is_handle && !flap) flap = pl;
+        if (!is_handle && !flap && touched(k)) flap = pl;
       }
       if (handle && !flap) {
         if (!axis.valid) {

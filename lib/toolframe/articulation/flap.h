@@ -36,6 +36,9 @@ struct FlapOptions {
   // A part within this of the handle's normal (fixed in the hand frame) is the handle; any other
   // is the flap.
   double split_deg = 6.0;
+  // The flap is the part the finger touches: a point within this of the contact (the finger's
+  // capsule removes up to finger_radius_m around it).
+  double flap_contact_m = 0.03;
   // Once the axis is known, the flap's plane is refit to the parts' points lying more than
   // refine_margin_m beyond the hinge (a spatial split, pure where the normals' split is mixed).
   bool refine_flap = true;
@@ -66,6 +69,7 @@ struct Perception {
   std::vector<Plane> parts;       // camera frame, largest first
   std::vector<std::vector<int>> part_points;  // cloud indices per part
   std::vector<Eigen::Vector3f> part_xyz;      // the parts' points (camera frame), for the hinge split
+  std::vector<std::size_t> part_begin;        // where each part's points start in part_xyz
   double crop_ms = 0, normals_ms = 0, histogram_ms = 0, planes_ms = 0, load_ms = 0;
 };
 

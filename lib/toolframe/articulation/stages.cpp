@@ -616,6 +616,37 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes, const std::vect
   auto sigma_n = [](const Plane& p) { return std::max(p.normal_sigma_rad, 0.2 * kDeg); };
   std::vector<double> robust(all.size(), 1.0);
   Eigen::Vector3d k = Eigen::Vector3d::UnitY();
+  // A consensus start (planes wrongly segmented early in a sweep must not seed the fit): the
+  // cross product of plane pairs at least min_spread apart that most planes' normals are
+  // perpendicular to (within max(3 sigma, 1 degree)); at most ~2000 pairs, evenly strided.
+  {
+    const std::size_t n = all.size();
+    const std::size_t total = n * (n - 1) / 2;
+    const std::size_t stride = std::max<std::size_t>(1, total / 2000);
+    const double min_sin = std::sin(options.min_spread_deg * 3.14159265358979323846 / 180.0);
+    double best_score = -1;
+    std::size_t pair = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = i + 1; j < n; ++j, ++pair) {
+        if (pair % stride != 0) continue;
+        const Eigen::Vector3d c = all[i]->normal.cross(all[j]->normal);
+        if (c.norm() < min_sin) continue;
+        const Eigen::Vector3d kc = c.normalized();
+        double score = 0;
+        for (std::size_t l = 0; l < n; ++l) {
+          const double tol = std::max(3 * sigma_n(*all[l]), 1.0 * 3.14159265358979323846 / 180.0);
+          score += std::abs(all[l]->normal.dot(kc)) < std::sin(tol) ? 1.0 : 0.0;
+        }
+        if (score > best_score) best_score = score, k = kc;
+      }
+    }
+    if (best_score > 0) {
+      for (std::size_t l = 0; l < n; ++l) {
+        const double tol = std::max(3 * sigma_n(*all[l]), 1.0 * 3.14159265358979323846 / 180.0);
+        robust[l] = std::abs(all[l]->normal.dot(k)) < std::sin(tol) ? 1.0 : 0.0;
+      }
+    }
+  }
   for (int it = 0; it <= options.iterations; ++it) {
     Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
     for (std::size_t i = 0; i < all.size(); ++i) {
