@@ -1,5 +1,5 @@
 toolframe_add_test(toolframe_cli_test
-  SOURCES cli_test.cpp bad_input_test.cpp formats_cli_test.cpp stereo_tip_cli_test.cpp motion_tip_cli_test.cpp
+  SOURCES cli_test.cpp bad_input_test.cpp formats_cli_test.cpp stereo_tip_cli_test.cpp motion_tip_cli_test.cpp flap_cli_test.cpp flap_cli_test.cpp
   DEPS toolframe::cli toolframe::formats toolframe::tool opencv_imgcodecs opencv_imgproc opencv_videoio nlohmann_json::nlohmann_json)
 
 # End to end: the real binary on the embedded default dataset, and on a bad one (exit code 2).
@@ -45,3 +45,13 @@ add_test(NAME toolframe_e2e_stereo_tip_bad_dataset
   COMMAND toolframe stereo-tip --dataset ${PROJECT_SOURCE_DIR}/datasets/no-such --out ${CMAKE_CURRENT_BINARY_DIR}/e2e_st_bad)
 set_tests_properties(toolframe_e2e_stereo_tip_bad_dataset PROPERTIES LABELS "e2e" TIMEOUT 60
   PASS_REGULAR_EXPRESSION "error: .*no-such")
+# The flap tracker, its evaluation, and the tool it wrote (a revolute joint) validating and
+# exporting to URDF (the rigid frame; the joint is not exported yet), end to end on flap-demo.
+set(flap_dir ${CMAKE_CURRENT_BINARY_DIR}/e2e_flap)
+add_test(NAME toolframe_e2e_flap
+  COMMAND sh -c "rm -rf '${flap_dir}' && T='$<TARGET_FILE:toolframe>' && D='${PROJECT_SOURCE_DIR}/datasets/flap-demo' && \
+$T flap --dataset $D --out '${flap_dir}' --self-box=-0.05,-0.05,-0.2,0.05,0.05,0.095 --threads 2 && \
+$T eval flap --dataset $D --records '${flap_dir}/flap.jsonl' --tool '${flap_dir}/tool.json' --out '${flap_dir}' && \
+$T tool validate '${flap_dir}/tool.json' && $T export --tool '${flap_dir}/tool.json' --format urdf")
+set_tests_properties(toolframe_e2e_flap PROPERTIES LABELS "e2e" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "hand_to_flap_contact")

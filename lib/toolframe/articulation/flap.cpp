@@ -406,15 +406,6 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       // the hand among the large ones, or its only part), every part is the handle when within
       // split_deg of it, else the flap: the largest such that the finger touches (a point within
       // flap_contact_m of the contact), when the frame gives the contact.
-      if (!parts_h.empty() && !st.have_handle) {
-        std::size_t hi = 0;
-        for (std::size_t k = 1; k < parts_h.size(); ++k) {
-          const bool large = parts_h[k].inliers >= 0.3 * parts_h[0].inliers;
-          if (large && parts_h[k].centroid.norm() < parts_h[hi].centroid.norm()) hi = k;
-        }
-        st.handle_normal = parts_h[hi].normal * parts_h[hi].inliers;
-        st.have_handle = true;
-      }
       auto touched = [&](std::size_t k) {
         if (!f.contact_in_camera) return true;
         const std::size_t b = p.part_begin[k], e = k + 1 < p.part_begin.size() ? p.part_begin[k + 1] : p.part_xyz.size();
@@ -425,6 +416,27 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         }
         return false;
       };
+      if (!parts_h.empty() && !st.have_handle) {
+        // The sweep starts with the flap parallel to the handle (paper 3: one blob), so the first
+        // reference is the part the finger touches; without a contact, or when no part is touched,
+        // the large part nearest the hand.
+        std::optional<std::size_t> hi;
+        for (std::size_t k = 0; k < parts_h.size() && f.contact_in_camera; ++k) {
+          if (touched(k) && parts_h[k].inliers >= 0.3 * parts_h[0].inliers) {
+            hi = k;
+            break;
+          }
+        }
+        if (!hi) {
+          hi = 0;
+          for (std::size_t k = 1; k < parts_h.size(); ++k) {
+            const bool large = parts_h[k].inliers >= 0.3 * parts_h[0].inliers;
+            if (large && parts_h[k].centroid.norm() < parts_h[*hi].centroid.norm()) hi = k;
+          }
+        }
+        st.handle_normal = parts_h[*hi].normal * parts_h[*hi].inliers;
+        st.have_handle = true;
+      }
       const double split = options.split_deg * kDeg;
       for (std::size_t k = 0; k < parts_h.size(); ++k) {
         const Plane& pl = parts_h[k];
