@@ -48,6 +48,12 @@ TEST(SynthFlapDepth, HingeTruthEdgeOnPhaseAndDepthThroughTheLoader) {
     EXPECT_NEAR(n.dot(t.hinge->axis_in_camera), 0.0, 1e-9);
     EXPECT_NEAR(std::acos(std::clamp(n.dot(n0), -1.0, 1.0)),
                 t.hinge->angle_rad - parsed.frames[0].hinge->angle_rad, 1e-7);
+    // Right-handed: n0 turned by the angle about the axis (Rodrigues) is n (1e-9).
+    const Eigen::Vector3d k = t.hinge->axis_in_camera;
+    const double a = t.hinge->angle_rad - parsed.frames[0].hinge->angle_rad;
+    const Eigen::Vector3d turned =
+        n0 * std::cos(a) + k.cross(n0) * std::sin(a) + k * k.dot(n0) * (1 - std::cos(a));
+    EXPECT_NEAR((turned - n).norm(), 0.0, 1e-9);
     // The contact lies on the flap's back face, 2 mm behind its mid-plane.
     const dataset::Frame& frame = data.manifest().frames[i];
     ASSERT_TRUE(frame.contact_in_camera.has_value());

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -99,6 +100,40 @@ std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& poi
   return out;
 }
 
+// The largest 4-connected region of `points` on the cloud's grid (depth steps below max_jump_m).
+std::vector<int> LargestRegion(const dataset::OrganizedCloud& cloud, const std::vector<int>& points, double max_jump_m) {
+  std::unordered_map<int, int> label;  // cloud index -> region (-1: not yet)
+  label.reserve(points.size() * 2);
+  for (int i : points) label[i] = -1;
+  std::vector<int> best, current, stack;
+  for (int start : points) {
+    if (label[start] >= 0) continue;
+    current.clear();
+    stack.push_back(start);
+    label[start] = 1;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      current.push_back(i);
+      const int x = i % cloud.width, y = i / cloud.width;
+      const float z = cloud.points_in_camera[static_cast<std::size_t>(i)].z();
+      const int nx[4] = {x + 1, x - 1, x, x}, ny[4] = {y, y, y + 1, y - 1};
+      for (int k = 0; k < 4; ++k) {
+        if (nx[k] < 0 || ny[k] < 0 || nx[k] >= cloud.width || ny[k] >= cloud.height) continue;
+        const int j = ny[k] * cloud.width + nx[k];
+        const auto it = label.find(j);
+        if (it == label.end() || it->second >= 0) continue;
+        if (std::abs(cloud.points_in_camera[static_cast<std::size_t>(j)].z() - z) > max_jump_m) continue;
+        it->second = 1;
+        stack.push_back(j);
+      }
+    }
+    if (current.size() > best.size()) best.swap(current);
+  }
+  std::sort(best.begin(), best.end());
+  return best;
+}
+
 }  // namespace
 
 std::string FlapOptions::Problem() const {
@@ -163,6 +198,10 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
   const auto t4 = std::chrono::steady_clock::now();
   out.histogram_ms = Ms(t3, t4);
   for (Part& p : parts) {
+    // A part is a normal direction; parallel faces of other objects (clutter) share it. Keep its
+    // largest connected region on the pixel grid.
+    if (options.largest_region && cloud.organized()) p.points = LargestRegion(cloud, p.points, options.crop.max_depth_jump_m);
+    if (static_cast<int>(p.points.size()) < options.clusters.min_points) continue;
     const std::optional<Plane> plane = FitPlane(cloud, p.points);
     if (!plane) continue;
     out.parts.push_back(*plane);
@@ -219,7 +258,10 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
     }
     std::optional<double> measured;
     double variance = 0;
-    if (contact && !seen[order[i]].part_xyz.empty()) {
+    // Only where the causal pass saw the flap (the part the finger touches), and only a plane that
+    // agrees with that part's within 10 degrees: beyond the hinge in the edge-on phase there can be
+    // other surfaces (the finger's side, clutter).
+    if (contact && r.flap_visible && r.flap_plane && !seen[order[i]].part_xyz.empty()) {
       Eigen::Vector3d outward = *contact - a.point;
       outward -= a.direction * a.direction.dot(outward);
       if (outward.norm() > 1e-6) {
@@ -228,10 +270,12 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
         if (static_cast<int>(pts.size()) >= options.clusters.min_points) {
           if (const std::optional<Plane> fit = FitPlane(pts)) {
             const Plane ph = TransformPlane(h_from_c, *fit);
-            const double predicted = filter.initialised() ? filter.theta() : 0.0;
-            measured = NearestModPi(SignedAngle(nh, ph.normal, a.direction), predicted);
-            const double sf = std::max(ph.normal_sigma_rad, 0.25 * kDeg);
-            variance = sf * sf + 0.25 * kDeg * 0.25 * kDeg;
+            if (LineAngle(ph.normal, h_from_c.rotation * r.flap_plane->normal) <= 10 * kDeg) {
+              const double predicted = filter.initialised() ? filter.theta() : 0.0;
+              measured = NearestModPi(SignedAngle(nh, ph.normal, a.direction), predicted);
+              const double sf = std::max(ph.normal_sigma_rad, 0.25 * kDeg);
+              variance = sf * sf + 0.25 * kDeg * 0.25 * kDeg;
+            }
           }
         }
       }

@@ -42,6 +42,9 @@ struct FlapOptions {
   // Once the axis is known, the flap's plane is refit to the parts' points lying more than
   // refine_margin_m beyond the hinge (a spatial split, pure where the normals' split is mixed).
   bool refine_flap = true;
+  // Each part keeps only its largest connected region on the pixel grid (a part is a normal
+  // direction: parallel faces of clutter share it).
+  bool largest_region = true;
   // A plane over handle and flap together (before they split) constrains the axis direction with
   // a normal sigma of at least this.
   double combined_sigma_deg = 1.0;
