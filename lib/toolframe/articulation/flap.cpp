@@ -220,7 +220,8 @@ namespace {
 
 struct GraspState {
   bool have_handle = false;
-  bool handle_apart = false;  // the reference comes from handles seen apart from the flap
+  Eigen::Vector3d apart_sum = Eigen::Vector3d::Zero();  // handles seen apart from the flap
+  int apart_inliers = 0, initial_inliers = 0;
   Eigen::Vector3d handle_normal = Eigen::Vector3d::Zero();  // hand frame, weighted sum
   std::vector<Plane> handle_planes, flap_planes;            // hand frame
   bool sign_fixed = false;
@@ -479,6 +480,7 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           }
         }
         st.handle_normal = parts_h[*hi].normal * parts_h[*hi].inliers;
+        st.initial_inliers = parts_h[*hi].inliers;
         st.have_handle = true;
       }
       const double split = options.split_deg * kDeg;
@@ -537,13 +539,14 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       const bool combined = flap && handle && flap->centroid == handle->centroid;
       if (handle && flap && !combined && !r.flap_parallel) {
-        // Only a handle seen apart from the flap refines the reference; the first such replaces
-        // the first frame's (a plane over handle and flap together, tilted by any step between
-        // their faces).
+        // Only a handle seen apart from the flap refines the reference. Their weighted mean replaces
+        // the first frame's plane (which spans handle and flap and is tilted by any step between
+        // their faces) once they hold as many points as it: a few narrow strips of handle between
+        // the hand and the hinge are less precise than one plane over both parts.
         const Eigen::Vector3d n = handle->normal.dot(st.handle_normal) < 0 ? -handle->normal : handle->normal;
-        if (!st.handle_apart) st.handle_normal.setZero();
-        st.handle_apart = true;
-        st.handle_normal += n * handle->inliers;
+        st.apart_sum += n * handle->inliers;
+        st.apart_inliers += handle->inliers;
+        if (st.apart_inliers >= st.initial_inliers) st.handle_normal = st.apart_sum;
       }
       if (handle && !combined) {
         st.handle_planes.push_back(*handle);
