@@ -10,17 +10,22 @@ of PART_RGB below, white = the tool's points in no part, anything else = other p
 flap roles). This script reads each part's pixels back from the overlay's exact colours, takes those
 pixels' points from the organized PCD (ascii, binary or binary_compressed; the LZF decoder is below)
 and fits planes: SVD (PCA) least squares, reweighted like toolframe's FitPlane (Tukey, c = 3 x 1.4826
-MAD, at least 1 mm, 4 iterations; normal toward the camera). A part is a cluster of normal
-directions, not a connected surface: parallel surfaces at different offsets (the same face direction
-on several objects) are one part, and one plane through all of them is meaningless (its "RMS all" is
-then large). So the table gives, per part, the plane of the whole part (what toolframe's records
-carry for the handle and flap roles; checked against them on stderr) and the planes of its largest
-8-connected pixel regions (needs scipy), each with its point count, inlier share, RMS of the inliers'
-and of all points' distances, and centroid.
+MAD, at least 1 mm, 4 iterations; normal toward the camera). The table gives per part its plane (what
+toolframe's records carry for the handle and flap roles; checked against them on stderr) with its
+point count, inlier share, RMS of the inliers' and of all points' distances, and centroid.
 
-The figure: left the overlay with the regions numbered, right the histogram of the normals' (x, y)
-components (log colour, oriented like the image: up in the picture = -y) with the regions' (o) and
-whole parts' (X) plane normals on it, below the table. The table is also printed (markdown) on stdout.
+A histogram blob is a normal direction, shared by parallel faces of several objects. toolframe keeps
+only each blob's largest connected region (FlapOptions::largest_region: 4-neighbours on the pixel
+grid, depth steps below --max-depth-jump-m) as the part, and the blob's other points are white in
+the overlay, so each part colour should be one 4-connected pixel region. The script checks that
+(needs scipy; on stderr). If a part's colour has several 4-connected regions (an overlay written
+without the largest-region step), the table also lists the part's largest regions (k.r) and their
+planes, since one plane through several surfaces is meaningless (its "RMS all" is then large).
+
+The figure: left the overlay with the parts (and regions, if any) numbered, right the histogram of
+the normals' (x, y) components (log colour, oriented like the image: up in the picture = -y) with the
+parts' (X) and regions' (o) plane normals on it, below the table. The table is also printed
+(markdown) on stdout.
 --records defaults to ../flap.jsonl next to the overlays folder, --frame to the overlay's file name.
 """
 import argparse
@@ -149,19 +154,24 @@ def fit_plane(points, iterations=4):
     return fit
 
 
-def regions_of(mask, min_points):
-    """The 8-connected pixel regions of a mask with at least min_points pixels, largest first, as
-    boolean masks; [] without scipy."""
+def regions_of(mask):
+    """(number of 4-connected pixel regions of a mask, their sizes and masks largest first), or None
+    without scipy."""
     try:
         from scipy import ndimage
     except ImportError:
-        return []
-    labels, k = ndimage.label(mask, structure=np.ones((3, 3)))
-    if k == 0:
-        return []
+        return None
+    labels, k = ndimage.label(mask)  # the default structure: 4-neighbours, as toolframe's regions
     sizes = np.bincount(labels.ravel())[1:]
-    order = [r for r in np.argsort(-sizes) if sizes[r] >= min_points]
-    return [labels == r + 1 for r in order]
+    order = np.argsort(-sizes)
+    return k, [(int(sizes[r]), labels == r + 1) for r in order]
+
+
+def middle_pixel(mask):
+    """A pixel of the mask near its middle (for a label)."""
+    rows, cols = np.nonzero(mask)
+    j = np.argmin((rows - np.median(rows)) ** 2 + (cols - np.median(cols)) ** 2)
+    return cols[j], rows[j]
 
 
 def describe(points):
@@ -180,7 +190,8 @@ def main():
     p.add_argument("--records", help="flap.jsonl (default: next to the overlays folder)")
     p.add_argument("--frame", help="the frame id in flap.jsonl (default: the overlay's name)")
     p.add_argument("--title", default=None)
-    p.add_argument("--max-regions", type=int, default=3, help="regions listed per part (largest first)")
+    p.add_argument("--max-regions", type=int, default=3,
+                   help="regions listed per part (largest first) when a part has several")
     p.add_argument("--min-region-fraction", type=float, default=0.05,
                    help="a region listed has at least this fraction of its part's points (and 300)")
     a = p.parse_args()
@@ -213,12 +224,20 @@ def main():
         part = describe(xyz[sel])
         part["index"] = k
         part["regions"] = []
-        for m in regions_of(sel.reshape(height, width), max(300, a.min_region_fraction * sel.sum())):
-            q = describe(xyz[m.ravel()])
-            rows, cols = np.nonzero(m)
-            j = np.argmin((rows - np.median(rows)) ** 2 + (cols - np.median(cols)) ** 2)
-            q["pixel"] = (cols[j], rows[j])  # a pixel of the region near its middle, for its label
-            part["regions"].append(q)
+        part["pixel"] = middle_pixel(sel.reshape(height, width))
+        found = regions_of(sel.reshape(height, width))
+        if found is None:
+            print(f"note: no scipy, part {k}'s connectivity is not checked", file=sys.stderr)
+        elif found[0] > 1:
+            k_regions, regions = found
+            print(f"warning: part {k} has {k_regions} 4-connected pixel regions (largest {regions[0][0]} of "
+                  f"{int(sel.sum())} pixels), not one: its regions are listed", file=sys.stderr)
+            for size, m in regions:
+                if size < max(300, a.min_region_fraction * sel.sum()):
+                    break
+                q = describe(xyz[m.ravel()])
+                q["pixel"] = middle_pixel(m)
+                part["regions"].append(q)
         parts.append(part)
     white = int(np.all(flat == 255, 1).sum())
     if len(parts) != record.get("parts", len(parts)):
@@ -233,12 +252,14 @@ def main():
         n = np.asarray(pl["normal"])
         best = min(parts, key=lambda q: abs(q["inliers"] - pl["inliers"]))
         ang = np.degrees(np.arccos(np.clip(best["normal"] @ n, -1, 1)))
-        print(f"check: {role} ({pl['inliers']} inliers, rms {1000 * pl['rms_m']:.1f} mm) = part {best['index']} "
-              f"({best['inliers']} inliers, rms {1000 * best['rms_m']:.1f} mm), normals {ang:.2f} deg apart",
-              file=sys.stderr)
+        same = best["inliers"] == pl["inliers"] and ang < 0.01
+        print(f"{'check' if same else 'warning'}: {role} ({pl['inliers']} inliers, rms {1000 * pl['rms_m']:.1f} mm) "
+              f"{'=' if same else 'does not match'} part {best['index']} ({best['inliers']} inliers, "
+              f"rms {1000 * best['rms_m']:.1f} mm), normals {ang:.2f} deg apart", file=sys.stderr)
 
     # The table (also on stdout, markdown): per part its plane, then its largest connected regions'.
-    header = ["part / region", "plane normal (camera)", "points", "inliers", "RMS inliers", "RMS all",
+    any_regions = any(q["regions"] for q in parts)
+    header = ["part / region" if any_regions else "part", "plane normal (camera)", "points", "inliers", "RMS inliers", "RMS all",
               "centroid (camera), m"]
 
     def row(label, q):
@@ -249,7 +270,7 @@ def main():
 
     rows, row_part = [], []
     for q in parts:
-        rows.append(row(f"{q['index']} {PART_NAMES[q['index']]}: whole part", q))
+        rows.append(row(f"{q['index']} {PART_NAMES[q['index']]}" + (": whole part" if q["regions"] else ""), q))
         row_part.append((q["index"], True))
         for r, g in enumerate(q["regions"][:a.max_regions]):
             rows.append(row(f"{q['index']}.{r + 1} region", g))
@@ -267,17 +288,22 @@ def main():
                           wspace=0.14, left=0.02, right=0.96, top=1 - 0.7 / fig_h, bottom=0.005)
     ax = fig.add_subplot(gs[0, 0])
     ax.imshow(overlay, interpolation="nearest")
+    label_box = dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75)
     for q in parts:
-        for r, g in enumerate(q["regions"][:a.max_regions]):
-            ax.text(*g["pixel"], f"{q['index']}.{r + 1}", fontsize=8, color="black", ha="center", va="center",
-                    weight="bold", bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75))
+        labels = [(g["pixel"], f"{q['index']}.{r + 1}") for r, g in enumerate(q["regions"][:a.max_regions])]
+        for pixel, text in labels or [(q["pixel"], f"{q['index']}")]:
+            ax.text(*pixel, text, fontsize=8, color="black", ha="center", va="center", weight="bold", bbox=label_box)
     ax.set_axis_off()
-    ax.set_title("parts by colour (white: tool points in no part; dark: not kept by the crop)", fontsize=9)
+    ax.set_title(("parts by colour, numbered by region" if any_regions else
+                  "parts by colour (each a histogram blob's largest connected region)")
+                 + "\nwhite: tool points in no part; dark: not kept by the crop", fontsize=9)
     ah = fig.add_subplot(gs[0, 1])
     shown = np.where(counts > 0, counts, np.nan)
     im = ah.imshow(shown, extent=(-1, 1, 1, -1), norm=LogNorm(vmin=1, vmax=max(2, counts.max())), cmap="viridis",
                    interpolation="nearest")
     ah.add_patch(plt.Circle((0, 0), 1, fill=False, color="0.5", lw=0.8))
+    ah.set_xlim(-1.08, 1.08)  # room for the markers of normals at the rim
+    ah.set_ylim(1.08, -1.08)
     for q in parts:
         c = np.array(PART_RGB[q["index"]]) / 255
         for r, g in enumerate(q["regions"][:a.max_regions]):
@@ -286,7 +312,8 @@ def main():
     ah.set_xlabel("normal x (camera)")
     ah.set_ylabel("normal y (camera; up in the picture = -y)")
     ah.set_title(f"{bins}x{bins} histogram of {int(counts.sum())} normals (log)\n"
-                 "o: regions' planes, X: whole-part planes (part colour)", fontsize=9)
+                 + ("o: regions' planes, X: whole-part planes (part colour)" if any_regions
+                    else "X: the parts' planes (part colour)"), fontsize=9)
     fig.colorbar(im, ax=ah, fraction=0.046, pad=0.03)
     at = fig.add_subplot(gs[1, :])
     at.set_axis_off()

@@ -105,7 +105,8 @@ TEST(Flap, NoContactPointIsUnusableWithTheReason) {
   toolframe::testing::WriteJson(d / "dataset.json", m);
   const FlapRun run = RunFlap(dataset::Dataset::Open(d), SynthOptions());
   EXPECT_FALSE(run.grasps[0].usable);
-  EXPECT_NE(run.grasps[0].reason.find("contact_in_camera"), std::string::npos) << run.grasps[0].reason;
+  EXPECT_NE(run.grasps[0].reason.find("contact_in_camera"), std::string::npos)
+      << run.grasps[0].reason;
 }
 
 TEST(Flap, AnAllNanFrameFailsWithTheFileTheRestRuns) {
@@ -115,7 +116,8 @@ TEST(Flap, AnAllNanFrameFailsWithTheFileTheRestRuns) {
   const FlapRun run = RunFlap(dataset::Dataset::Open(d), SynthOptions());
   ASSERT_EQ(run.frames.size(), 8u);
   EXPECT_EQ(run.frames[3].status, FrameStatus::kFailed);
-  EXPECT_NE(run.frames[3].reason.find("no finite point"), std::string::npos) << run.frames[3].reason;
+  EXPECT_NE(run.frames[3].reason.find("no finite point"), std::string::npos)
+      << run.frames[3].reason;
   EXPECT_NE(run.frames[3].reason.find("00003"), std::string::npos) << run.frames[3].reason;
   EXPECT_EQ(run.frames[2].status, FrameStatus::kOk);
   EXPECT_EQ(run.grasps[0].frames_failed, 1);
@@ -127,13 +129,13 @@ TEST(Flap, AnUnorganizedCloudIsRefusedForTheIntegralImageNormals) {
   fs::create_directories(d / "clouds");
   {
     std::ofstream pcd(d / "clouds" / "0.pcd");
-    pcd << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 400\n"
+    pcd << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
+           "400\n"
            "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 400\nDATA ascii\n";
     for (int i = 0; i < 400; ++i) pcd << 0.001 * (i % 20) << " " << 0.001 * (i / 20) << " 0.5\n";
   }
   toolframe::testing::WriteJson(
-      d / "dataset.json",
-      nlohmann::json::parse(R"({"format": "toolframe.dataset/1", "name": "flat",
+      d / "dataset.json", nlohmann::json::parse(R"({"format": "toolframe.dataset/1", "name": "flat",
         "sensors": {"rgbd": {"type": "rgbd", "intrinsics": {"width": 400, "height": 1, "fx": 500,
           "fy": 500, "cx": 200, "cy": 0}, "depth_scale_m": 0.001}},
         "frames": [{"id": "0", "timestamp_ns": 0, "sensor": "rgbd", "files": {"cloud": "clouds/0.pcd"},

@@ -55,8 +55,9 @@ TEST(ArticulationNormals, EveryMethodRecoversATiltedPlane) {
   std::mt19937 rng(11);
   const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.3, -1.0).normalized();
   const dataset::OrganizedCloud c = RayCast({{n, n.dot(Eigen::Vector3d(0, 0, 0.6))}}, 0.0005, rng);
-  for (NormalMethod m : {NormalMethod::kIntegralAverage3dGradient, NormalMethod::kIntegralCovariance,
-                         NormalMethod::kIntegralAverageDepthChange, NormalMethod::kKdTree}) {
+  for (NormalMethod m :
+       {NormalMethod::kIntegralAverage3dGradient, NormalMethod::kIntegralCovariance,
+        NormalMethod::kIntegralAverageDepthChange, NormalMethod::kKdTree}) {
     NormalOptions o;
     o.method = m;
     o.kdtree_radius_m = 0.02;
@@ -186,7 +187,8 @@ TEST(ArticulationHinge, PlanesIntersectInTheHinge) {
   EXPECT_NEAR((axis.point - (point + Eigen::Vector3d(0.01, 0.02, 0.0))).dot(axis.direction), 0.0,
               1e-9);
   // Too little spread: no line.
-  EXPECT_FALSE(HingeFromPlanes(FlapPlanes(k, point, {0.0, 2.0, 4.0}, 0.0, 0.1, rng), {}, point, o).valid);
+  EXPECT_FALSE(
+      HingeFromPlanes(FlapPlanes(k, point, {0.0, 2.0, 4.0}, 0.0, 0.1, rng), {}, point, o).valid);
 }
 
 TEST(ArticulationHinge, FaceOffsetIsEstimatedOverAWideSweep) {

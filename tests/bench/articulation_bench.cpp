@@ -14,9 +14,10 @@
 //                                       integral image without a crop against the k-d tree
 //   BM_HistogramAndSegmentation         BuildNormalHistogram + SegmentParts (default normals)
 //   BM_Planes                           FitPlane of every part
+//   BM_PerceiveFrame                    the whole per-frame perception of toolframe flap (load too)
 //   BM_PerFrame                         normals + histogram + segmentation + planes (the issue's
 //                                       target: <= 20 ms per 640x480 frame on one thread), with
-//                                       the default normals; /integral-3d-gradient with those
+//                                       the default normals; /integral-covariance with those
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -27,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "toolframe/articulation/flap.h"
 #include "toolframe/articulation/stages.h"
 #include "toolframe/dataset/cloud.h"
 #include "toolframe/dataset/dataset.h"
@@ -200,11 +202,26 @@ void RegisterAll() {
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_Planes", BM_Planes)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_PerFrame", BM_PerFrame)->Unit(benchmark::kMillisecond);
-  // The same with the method docs/flap-normals.md recommends.
-  benchmark::RegisterBenchmark("BM_PerFrame/integral-3d-gradient", [](benchmark::State& state) {
+  // The same with the previous default (docs/flap-normals.md).
+  benchmark::RegisterBenchmark("BM_PerFrame/integral-covariance", [](benchmark::State& state) {
     articulation::NormalOptions o;
-    o.method = NormalMethod::kIntegralAverage3dGradient;
+    o.method = NormalMethod::kIntegralCovariance;
     PerFrame(state, o);
+  })->Unit(benchmark::kMillisecond);
+  // The whole per-frame perception as `toolframe flap` runs it: the depth PNG decoded and
+  // back-projected, the tool mask, normals, histogram, parts (their largest regions), planes.
+  benchmark::RegisterBenchmark("BM_PerceiveFrame", [](benchmark::State& state) {
+    const Fixture& f = Get();
+    articulation::FlapOptions o;
+    o.crop.self_boxes = {{Eigen::Vector3d(-0.05, -0.05, -0.2), Eigen::Vector3d(0.05, 0.05, 0.095)}};
+    std::size_t parts = 0;
+    for (auto _ : state) {
+      const articulation::Perception p =
+          articulation::PerceiveFrame(f.data, f.data.frame(f.frame_index), o);
+      parts = p.parts.size();
+      benchmark::DoNotOptimize(p);
+    }
+    state.counters["parts"] = static_cast<double>(parts);
   })->Unit(benchmark::kMillisecond);
 }
 

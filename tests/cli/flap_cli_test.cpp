@@ -28,9 +28,9 @@ TEST(FlapCli, WritesRecordsAToolWithARevoluteJointAndEvaluates) {
   ASSERT_EQ(r.code, kExitOk) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["usable"], 1);
-  EXPECT_EQ(toolframe::testing::Lines(toolframe::testing::ReadText(fs::path(out) / "flap.jsonl"))
-                .size(),
-            20u);
+  EXPECT_EQ(
+      toolframe::testing::Lines(toolframe::testing::ReadText(fs::path(out) / "flap.jsonl")).size(),
+      20u);
   EXPECT_TRUE(fs::exists(fs::path(out) / "overlays" / "00005.png"));
   const tool::ToolFile tools = tool::ReadToolFile(fs::path(out) / "tool.json");
   ASSERT_EQ(tools.tools.size(), 1u);
@@ -46,8 +46,9 @@ TEST(FlapCli, WritesRecordsAToolWithARevoluteJointAndEvaluates) {
   // The tool file validates and its joint's child frame moves about the axis.
   const auto v = RunArgs({"tool", "validate", out + "/tool.json"});
   EXPECT_EQ(v.code, kExitOk) << v.err;
-  const auto e = RunArgs({"eval", "flap", "--dataset", kDemo.string(), "--records",
-                          out + "/flap.jsonl", "--tool", out + "/tool.json", "--json", "--out", out});
+  const auto e =
+      RunArgs({"eval", "flap", "--dataset", kDemo.string(), "--records", out + "/flap.jsonl",
+               "--tool", out + "/tool.json", "--json", "--out", out});
   ASSERT_EQ(e.code, kExitOk) << e.err;
   const nlohmann::json ej = nlohmann::json::parse(e.out);
   // 20 frames over 110 degrees: the final axis within the issue's 1 degree and 5 mm.
@@ -80,8 +81,9 @@ TEST(FlapCli, BadOptionsAndInputsExitTwo) {
   // Records of another dataset.
   r = RunArgs({"flap", "--dataset", kDemo.string(), "--out", out, kSelfBox});
   ASSERT_EQ(r.code, kExitOk) << r.err;
-  r = RunArgs({"eval", "flap", "--dataset", (SourceDir() / "datasets" / "stereo-drill-demo").string(),
-               "--records", out + "/flap.jsonl"});
+  r = RunArgs({"eval", "flap", "--dataset",
+               (SourceDir() / "datasets" / "stereo-drill-demo").string(), "--records",
+               out + "/flap.jsonl"});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("frame \""));
 }
@@ -93,7 +95,8 @@ TEST(FlapCli, NoContactMeansAnUnusableToolWithTheReason) {
   for (auto& f : m["frames"]) f.erase("contact_in_camera");
   toolframe::testing::WriteJson(tmp.path() / "d" / "dataset.json", m);
   const std::string out = (tmp.path() / "o").string();
-  const auto r = RunArgs({"flap", "--dataset", (tmp.path() / "d").string(), "--out", out, kSelfBox});
+  const auto r =
+      RunArgs({"flap", "--dataset", (tmp.path() / "d").string(), "--out", out, kSelfBox});
   EXPECT_EQ(r.code, kExitFailed);
   const tool::ToolFile t = tool::ReadToolFile(fs::path(out) / "tool.json");
   EXPECT_FALSE(t.tools[0].quality.usable);

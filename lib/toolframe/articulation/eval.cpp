@@ -11,13 +11,15 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
-double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& point, const Eigen::Vector3d& dir) {
+double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& point,
+                      const Eigen::Vector3d& dir) {
   Eigen::Vector3d d = p - point;
   d -= dir * dir.dot(d);
   return d.norm();
 }
 
-Eigen::Vector3d Foot(const Eigen::Vector3d& p, const Eigen::Vector3d& point, const Eigen::Vector3d& dir) {
+Eigen::Vector3d Foot(const Eigen::Vector3d& p, const Eigen::Vector3d& point,
+                     const Eigen::Vector3d& dir) {
   return point + dir * dir.dot(p - point);
 }
 
@@ -35,25 +37,29 @@ nlohmann::ordered_json StatsJson(const Stats& s) {
 
 FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Truth& truth,
                             const std::vector<FrameRecord>& records,
-                            const std::vector<FinalEstimate>& finals, const FlapEvalOptions& options) {
+                            const std::vector<FinalEstimate>& finals,
+                            const FlapEvalOptions& options) {
   std::map<std::string, std::size_t> index;
   for (const dataset::Frame& f : dataset.frames()) index[f.id] = f.index;
   std::vector<std::string> order;
   std::map<std::string, std::vector<const FrameRecord*>> by_grasp;
   for (const FrameRecord& r : records) {
     if (!index.count(r.frame_id)) {
-      throw InputError(dataset.manifest_path().string(), "frame \"" + r.frame_id + "\"",
-                       "the records name a frame the dataset does not have (records of another dataset?)");
+      throw InputError(
+          dataset.manifest_path().string(), "frame \"" + r.frame_id + "\"",
+          "the records name a frame the dataset does not have (records of another dataset?)");
     }
     const dataset::TruthFrame* t = truth.FindFrame(r.frame_id);
     if (t == nullptr || !t->hinge) {
-      throw InputError(dataset.truth_path().string(), "frame \"" + r.frame_id + "\"", "no hinge truth for this frame");
+      throw InputError(dataset.truth_path().string(), "frame \"" + r.frame_id + "\"",
+                       "no hinge truth for this frame");
     }
     if (!by_grasp.count(r.grasp)) order.push_back(r.grasp);
     by_grasp[r.grasp].push_back(&r);
   }
   FlapEvalReport report;
-  std::vector<double> all_axis, all_point, all_foot, all_theta, all_theta_invisible, all_theta_causal;
+  std::vector<double> all_axis, all_point, all_foot, all_theta, all_theta_invisible,
+      all_theta_causal;
   int all_turned = 0, all_axis_ok = 0, all_point_ok = 0;
   for (const std::string& grasp : order) {
     GraspFlapEval g;
@@ -75,7 +81,8 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
       for (const FrameRecord* r : recs) {
         if (r->axis_valid) k_est = r->axis_in_hand, frame = &dataset.frame(index.at(r->frame_id));
       }
-      if (fin && fin->usable) k_est = fin->axis_in_hand, frame = &dataset.frame(index.at(recs.back()->frame_id));
+      if (fin && fin->usable)
+        k_est = fin->axis_in_hand, frame = &dataset.frame(index.at(recs.back()->frame_id));
       if (frame) {
         const Eigen::Vector3d k_true = truth.FindFrame(frame->id)->hinge->axis_in_camera;
         sign = (frame->camera_from_hand.rotation * k_est).dot(k_true) < 0 ? -1.0 : 1.0;
@@ -111,11 +118,14 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
         // L1 = F - hand and L2 = F - contact share their error: the foot F of the contact on the
         // axis is the only estimated point.
         const Eigen::Vector3d foot_est = Foot(*f.contact_in_camera, p, k);
-        const Eigen::Vector3d foot_true = Foot(*f.contact_in_camera, h.point_in_camera, h.axis_in_camera);
+        const Eigen::Vector3d foot_true =
+            Foot(*f.contact_in_camera, h.point_in_camera, h.axis_in_camera);
         foot_err.push_back((foot_est - foot_true).norm() * 1000.0);
       }
       if (f.effector_in_camera) {
-        if (t.l1_m) eff_err.push_back(std::abs(DistanceToLine(*f.effector_in_camera, p, k) - *t.l1_m) * 1000.0);
+        if (t.l1_m)
+          eff_err.push_back(std::abs(DistanceToLine(*f.effector_in_camera, p, k) - *t.l1_m) *
+                            1000.0);
       }
     }
     g.axis_error_deg = ComputeStats(axis_err);
@@ -125,8 +135,10 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
     int axis_ok = 0, point_ok = 0;
     for (double e : axis_err) axis_ok += e <= options.axis_tolerance_deg;
     for (double e : point_err) point_ok += e <= options.point_tolerance_mm;
-    g.axis_within_tolerance = g.frames_turned > 0 ? static_cast<double>(axis_ok) / g.frames_turned : 0.0;
-    g.point_within_tolerance = g.frames_turned > 0 ? static_cast<double>(point_ok) / g.frames_turned : 0.0;
+    g.axis_within_tolerance =
+        g.frames_turned > 0 ? static_cast<double>(axis_ok) / g.frames_turned : 0.0;
+    g.point_within_tolerance =
+        g.frames_turned > 0 ? static_cast<double>(point_ok) / g.frames_turned : 0.0;
     // Convergence: the turn of the first frame after the last one out of tolerance.
     auto converged = [&](const std::vector<double>& err, double tol) -> std::optional<double> {
       if (err.empty() || err.back() > tol) return std::nullopt;
@@ -150,7 +162,9 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
         const dataset::HingeTruth& h = *truth.FindFrame(f.id)->hinge;
         const Eigen::Vector3d k = f.camera_from_hand.rotation * fin->axis_in_hand;
         g.final_axis_error_deg = std::acos(std::min(1.0, std::abs(k.dot(h.axis_in_camera)))) / kDeg;
-        g.final_point_error_mm = DistanceToLine(f.camera_from_hand * fin->point_in_hand_m, h.point_in_camera, h.axis_in_camera) * 1000.0;
+        g.final_point_error_mm = DistanceToLine(f.camera_from_hand * fin->point_in_hand_m,
+                                                h.point_in_camera, h.axis_in_camera) *
+                                 1000.0;
         ++report.grasps_usable;
       }
     }
@@ -166,15 +180,18 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
   report.axis_error_deg = ComputeStats(all_axis);
   report.point_error_mm = ComputeStats(all_point);
   report.foot_error_mm = ComputeStats(all_foot);
-  report.axis_within_tolerance = all_turned > 0 ? static_cast<double>(all_axis_ok) / all_turned : 0.0;
-  report.point_within_tolerance = all_turned > 0 ? static_cast<double>(all_point_ok) / all_turned : 0.0;
+  report.axis_within_tolerance =
+      all_turned > 0 ? static_cast<double>(all_axis_ok) / all_turned : 0.0;
+  report.point_within_tolerance =
+      all_turned > 0 ? static_cast<double>(all_point_ok) / all_turned : 0.0;
   report.theta_rms_deg = Rms(all_theta);
   report.theta_causal_rms_deg = Rms(all_theta_causal);
   report.theta_rms_invisible_deg = Rms(all_theta_invisible);
   std::vector<double> fa, fp, gt, ac, pc;
   for (const GraspFlapEval& g : report.grasps) {
     if (g.axis_converged_deg) ac.push_back(*g.axis_converged_deg), ++report.grasps_axis_converged;
-    if (g.point_converged_deg) pc.push_back(*g.point_converged_deg), ++report.grasps_point_converged;
+    if (g.point_converged_deg)
+      pc.push_back(*g.point_converged_deg), ++report.grasps_point_converged;
     if (g.final_usable) fa.push_back(g.final_axis_error_deg), fp.push_back(g.final_point_error_mm);
     gt.push_back(g.theta_rms_deg);
   }
@@ -189,7 +206,9 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
 nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalOptions& o) {
   nlohmann::ordered_json j;
   j["format"] = "toolframe.flap-eval/1";
-  j["tolerances"] = {{"turned_deg", o.turned_deg}, {"axis_deg", o.axis_tolerance_deg}, {"point_mm", o.point_tolerance_mm}};
+  j["tolerances"] = {{"turned_deg", o.turned_deg},
+                     {"axis_deg", o.axis_tolerance_deg},
+                     {"point_mm", o.point_tolerance_mm}};
   j["grasps"] = r.grasps.size();
   j["grasps_usable"] = r.grasps_usable;
   j["axis_error_deg"] = StatsJson(r.axis_error_deg);
@@ -209,23 +228,26 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
   j["final_axis_point_error_mm"] = StatsJson(r.final_point_error_mm);
   nlohmann::ordered_json gs = nlohmann::ordered_json::array();
   for (const GraspFlapEval& g : r.grasps) {
-    nlohmann::ordered_json x = {{"grasp", g.grasp},
-                                {"frames", g.frames},
-                                {"frames_turned", g.frames_turned},
-                                {"frames_axis_valid", g.frames_axis_valid},
-                                {"frames_invisible", g.frames_invisible},
-                                {"axis_error_deg", StatsJson(g.axis_error_deg)},
-                                {"axis_within_tolerance", g.axis_within_tolerance},
-                                {"axis_point_error_mm", StatsJson(g.point_error_mm)},
-                                {"axis_point_within_tolerance", g.point_within_tolerance},
-                                {"l1_l2_error_mm", StatsJson(g.foot_error_mm)},
-                                {"effector_distance_error_mm", StatsJson(g.effector_distance_error_mm)},
-                                {"theta_rms_deg", g.theta_rms_deg},
-                                {"theta_rms_invisible_deg", g.theta_rms_invisible_deg},
-                                {"theta_causal_rms_deg", g.theta_causal_rms_deg},
-                                {"theta_max_error_deg", g.theta_max_error_deg}};
-    x["axis_converged_turn_deg"] = g.axis_converged_deg ? nlohmann::json(*g.axis_converged_deg) : nlohmann::json(nullptr);
-    x["axis_point_converged_turn_deg"] = g.point_converged_deg ? nlohmann::json(*g.point_converged_deg) : nlohmann::json(nullptr);
+    nlohmann::ordered_json x = {
+        {"grasp", g.grasp},
+        {"frames", g.frames},
+        {"frames_turned", g.frames_turned},
+        {"frames_axis_valid", g.frames_axis_valid},
+        {"frames_invisible", g.frames_invisible},
+        {"axis_error_deg", StatsJson(g.axis_error_deg)},
+        {"axis_within_tolerance", g.axis_within_tolerance},
+        {"axis_point_error_mm", StatsJson(g.point_error_mm)},
+        {"axis_point_within_tolerance", g.point_within_tolerance},
+        {"l1_l2_error_mm", StatsJson(g.foot_error_mm)},
+        {"effector_distance_error_mm", StatsJson(g.effector_distance_error_mm)},
+        {"theta_rms_deg", g.theta_rms_deg},
+        {"theta_rms_invisible_deg", g.theta_rms_invisible_deg},
+        {"theta_causal_rms_deg", g.theta_causal_rms_deg},
+        {"theta_max_error_deg", g.theta_max_error_deg}};
+    x["axis_converged_turn_deg"] =
+        g.axis_converged_deg ? nlohmann::json(*g.axis_converged_deg) : nlohmann::json(nullptr);
+    x["axis_point_converged_turn_deg"] =
+        g.point_converged_deg ? nlohmann::json(*g.point_converged_deg) : nlohmann::json(nullptr);
     if (g.has_final) {
       x["final_usable"] = g.final_usable;
       if (g.final_usable) {

@@ -64,8 +64,10 @@ struct FlapEvalReport {
 // has no hinge for it.
 FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Truth& truth,
                             const std::vector<FrameRecord>& records,
-                            const std::vector<FinalEstimate>& finals, const FlapEvalOptions& options);
+                            const std::vector<FinalEstimate>& finals,
+                            const FlapEvalOptions& options);
 
-nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& report, const FlapEvalOptions& options);
+nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& report,
+                                        const FlapEvalOptions& options);
 
 }  // namespace toolframe::articulation

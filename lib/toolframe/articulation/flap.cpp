@@ -5,9 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <map>
-#include <unordered_map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <unordered_map>
 
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
@@ -29,12 +29,11 @@ double LineAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 // The value of x + m pi (m integer) nearest to `near`.
-double NearestModPi(double x, double near) {
-  return x + kPi * std::round((near - x) / kPi);
-}
+double NearestModPi(double x, double near) { return x + kPi * std::round((near - x) / kPi); }
 
 void WriteOverlay(const std::filesystem::path& path, const dataset::OrganizedCloud& cloud,
-                  const std::vector<std::uint8_t>& mask, const std::vector<std::vector<int>>& parts) {
+                  const std::vector<std::uint8_t>& mask,
+                  const std::vector<std::vector<int>>& parts) {
   if (!cloud.organized()) return;
   cv::Mat image(cloud.height, cloud.width, CV_8UC3, cv::Scalar(0, 0, 0));
   for (int i = 0; i < cloud.width * cloud.height; ++i) {
@@ -50,17 +49,20 @@ void WriteOverlay(const std::filesystem::path& path, const dataset::OrganizedClo
     if (mask[static_cast<std::size_t>(i)]) c = cv::Vec3b(255, 255, 255);  // tool, no part
     image.at<cv::Vec3b>(i / cloud.width, i % cloud.width) = c;
   }
-  const cv::Vec3b colours[] = {{200, 90, 30}, {30, 210, 240}, {60, 200, 60}, {200, 60, 200}, {40, 40, 230}};
+  const cv::Vec3b colours[] = {
+      {200, 90, 30}, {30, 210, 240}, {60, 200, 60}, {200, 60, 200}, {40, 40, 230}};
   for (std::size_t k = 0; k < parts.size(); ++k) {
     for (int i : parts[k]) image.at<cv::Vec3b>(i / cloud.width, i % cloud.width) = colours[k % 5];
   }
   std::vector<std::uint8_t> bytes;
   cv::imencode(".png", image, bytes);
-  WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  WriteFileAtomic(path,
+                  std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 // Velocity of the last `window` positions by a least-squares line in time.
-std::optional<Eigen::Vector3d> Velocity(const std::vector<std::pair<double, Eigen::Vector3d>>& history, int window) {
+std::optional<Eigen::Vector3d> Velocity(
+    const std::vector<std::pair<double, Eigen::Vector3d>>& history, int window) {
   const int n = std::min<int>(window, static_cast<int>(history.size()));
   if (n < 2) return std::nullopt;
   double tm = 0;
@@ -83,8 +85,9 @@ std::optional<Eigen::Vector3d> Velocity(const std::vector<std::pair<double, Eige
 
 // The points (camera frame) lying more than `margin` beyond the hinge in the direction `outward`
 // (hand frame, perpendicular to k), within 1.2 cm + 0.3 x their distance of that ray.
-std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& points, const Rigid3& hand_from_camera,
-                                         const Eigen::Vector3d& k, const Eigen::Vector3d& axis_point,
+std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& points,
+                                         const Rigid3& hand_from_camera, const Eigen::Vector3d& k,
+                                         const Eigen::Vector3d& axis_point,
                                          const Eigen::Vector3d& outward, double margin) {
   std::vector<Eigen::Vector3f> out;
   for (const Eigen::Vector3f& pc : points) {
@@ -101,7 +104,8 @@ std::vector<Eigen::Vector3f> BeyondHinge(const std::vector<Eigen::Vector3f>& poi
 }
 
 // The largest 4-connected region of `points` on the cloud's grid (depth steps below max_jump_m).
-std::vector<int> LargestRegion(const dataset::OrganizedCloud& cloud, const std::vector<int>& points, double max_jump_m) {
+std::vector<int> LargestRegion(const dataset::OrganizedCloud& cloud, const std::vector<int>& points,
+                               double max_jump_m) {
   std::unordered_map<int, int> label;  // cloud index -> region (-1: not yet)
   label.reserve(points.size() * 2);
   for (int i : points) label[i] = -1;
@@ -123,7 +127,8 @@ std::vector<int> LargestRegion(const dataset::OrganizedCloud& cloud, const std::
         const int j = ny[k] * cloud.width + nx[k];
         const auto it = label.find(j);
         if (it == label.end() || it->second >= 0) continue;
-        if (std::abs(cloud.points_in_camera[static_cast<std::size_t>(j)].z() - z) > max_jump_m) continue;
+        if (std::abs(cloud.points_in_camera[static_cast<std::size_t>(j)].z() - z) > max_jump_m)
+          continue;
         it->second = 1;
         stack.push_back(j);
       }
@@ -137,29 +142,36 @@ std::vector<int> LargestRegion(const dataset::OrganizedCloud& cloud, const std::
 }  // namespace
 
 std::string FlapOptions::Problem() const {
-  if (!(crop.roi.min_m.array() < crop.roi.max_m.array()).all()) return "--roi-min/--roi-max: min must be below max";
+  if (!(crop.roi.min_m.array() < crop.roi.max_m.array()).all())
+    return "--roi-min/--roi-max: min must be below max";
   for (const HandBox& b : crop.self_boxes) {
     if (!(b.min_m.array() <= b.max_m.array()).all()) return "--self-box: min must not exceed max";
   }
-  if (!(crop.self_padding_m >= 0) || !(crop.finger_radius_m >= 0)) return "--self-padding-m/--finger-radius-m: must be >= 0";
+  if (!(crop.self_padding_m >= 0) || !(crop.finger_radius_m >= 0))
+    return "--self-padding-m/--finger-radius-m: must be >= 0";
   if (!(crop.max_depth_jump_m > 0)) return "--max-depth-jump-m: must be > 0";
-  if (!(normals.smoothing_px >= 1 && normals.smoothing_px <= 100)) return "--normal-smoothing-px: must be in [1, 100]";
+  if (!(normals.smoothing_px >= 1 && normals.smoothing_px <= 100))
+    return "--normal-smoothing-px: must be in [1, 100]";
   if (!(normals.max_depth_change_factor > 0)) return "--max-depth-change-factor: must be > 0";
   if (!(normals.kdtree_radius_m > 0)) return "--kdtree-radius-m: must be > 0";
   if (clusters.min_points < 3) return "--min-part-points: must be >= 3";
   if (clusters.max_parts < 1 || clusters.max_parts > 5) return "--max-parts: must be in 1..5";
   if (bins < 3 || bins > 101) return "--bins: must be in 3..101";
-  if (!(clusters.merge_deg >= 0 && clusters.max_point_deg > 0 && clusters.max_point_deg < 90)) return "--merge-deg >= 0, --max-point-deg in (0, 90)";
+  if (!(clusters.merge_deg >= 0 && clusters.max_point_deg > 0 && clusters.max_point_deg < 90))
+    return "--merge-deg >= 0, --max-point-deg in (0, 90)";
   if (!(axis.min_spread_deg > 0)) return "--min-spread-deg: must be > 0";
   if (axis_window < 0) return "--axis-window: must be >= 0";
   if (velocity_window < 2) return "--velocity-window: must be >= 2";
-  if (!(filter.fixed_gain >= 0 && filter.fixed_gain <= 1)) return "--kalman-gain: must be in [0, 1]";
-  if (!(filter.process_sigma_rad_per_s > 0) || !(filter.gate_sigma > 0)) return "--process-sigma-deg-per-s, --gate-sigma: must be > 0";
+  if (!(filter.fixed_gain >= 0 && filter.fixed_gain <= 1))
+    return "--kalman-gain: must be in [0, 1]";
+  if (!(filter.process_sigma_rad_per_s > 0) || !(filter.gate_sigma > 0))
+    return "--process-sigma-deg-per-s, --gate-sigma: must be > 0";
   if (!(min_turn_deg > 0)) return "--min-turn-deg: must be > 0";
   return "";
 }
 
-Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& frame, const FlapOptions& options) {
+Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& frame,
+                         const FlapOptions& options) {
   Perception out;
   const auto t0 = std::chrono::steady_clock::now();
   dataset::OrganizedCloud cloud;
@@ -180,12 +192,15 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
   }
   if (!cloud.organized() && options.normals.method != NormalMethod::kKdTree) {
     out.status = FrameStatus::kFailed;
-    out.reason = where + ": the cloud is unorganized (height 1); the integral-image normals need an organized "
-                         "cloud (use --normals kdtree for unorganized clouds)";
+    out.reason =
+        where +
+        ": the cloud is unorganized (height 1); the integral-image normals need an organized "
+        "cloud (use --normals kdtree for unorganized clouds)";
     return out;
   }
   const std::vector<std::uint8_t> mask =
-      ToolMask(cloud, frame.camera_from_hand, frame.contact_in_camera, frame.effector_in_camera, options.crop);
+      ToolMask(cloud, frame.camera_from_hand, frame.contact_in_camera, frame.effector_in_camera,
+               options.crop);
   const auto t2 = std::chrono::steady_clock::now();
   out.crop_ms = Ms(t1, t2);
   out.tool_points = static_cast<int>(std::count(mask.begin(), mask.end(), std::uint8_t{1}));
@@ -200,18 +215,21 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
   for (Part& p : parts) {
     // A part is a normal direction; parallel faces of other objects (clutter) share it. Keep its
     // largest connected region on the pixel grid.
-    if (options.largest_region && cloud.organized()) p.points = LargestRegion(cloud, p.points, options.crop.max_depth_jump_m);
+    if (options.largest_region && cloud.organized())
+      p.points = LargestRegion(cloud, p.points, options.crop.max_depth_jump_m);
     if (static_cast<int>(p.points.size()) < options.clusters.min_points) continue;
     const std::optional<Plane> plane = FitPlane(cloud, p.points);
     if (!plane) continue;
     out.parts.push_back(*plane);
     out.part_begin.push_back(out.part_xyz.size());
-    for (int i : p.points) out.part_xyz.push_back(cloud.points_in_camera[static_cast<std::size_t>(i)]);
+    for (int i : p.points)
+      out.part_xyz.push_back(cloud.points_in_camera[static_cast<std::size_t>(i)]);
     out.part_points.push_back(std::move(p.points));
   }
   const auto t5 = std::chrono::steady_clock::now();
   out.planes_ms = Ms(t4, t5);
-  if (!options.overlays.empty()) WriteOverlay(options.overlays / (frame.id + ".png"), cloud, mask, out.part_points);
+  if (!options.overlays.empty())
+    WriteOverlay(options.overlays / (frame.id + ".png"), cloud, mask, out.part_points);
   // The parts' points stay (as indices) for splitting a single part at the hinge later.
   return out;
 }
@@ -229,7 +247,7 @@ struct GraspState {
   std::vector<std::pair<double, Eigen::Vector3d>> contacts;  // (time, hand frame)
   double max_turn = 0;
   std::vector<std::size_t> processed;  // record indices of the grasp's frames so far
-  double refit_spread_deg = 0;          // the axis's spread at the last refit of the history
+  double refit_spread_deg = 0;         // the axis's spread at the last refit of the history
 };
 
 // The offline pass (FlapOptions::smooth): every frame's flap plane split at the final hinge,
@@ -237,8 +255,9 @@ struct GraspState {
 // velocity and the Rauch-Tung-Striebel smoother backward. Writes theta_rad and theta_sigma_rad;
 // the causal values stay in theta_causal_rad.
 void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>& seen,
-                  const std::vector<std::size_t>& order, const HingeAxis& a, const Eigen::Vector3d& nh,
-                  const FlapOptions& options, std::vector<FrameRecord>* records) {
+                  const std::vector<std::size_t>& order, const HingeAxis& a,
+                  const Eigen::Vector3d& nh, const FlapOptions& options,
+                  std::vector<FrameRecord>* records) {
   // The handle's reference normal: the causal pass's (handles seen apart from the flap). The strip
   // of handle between the hand and the hinge is too narrow for a refit behind the final hinge.
   const std::size_t n = order.size();
@@ -267,7 +286,8 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
       outward -= a.direction * a.direction.dot(outward);
       if (outward.norm() > 1e-6) {
         const std::vector<Eigen::Vector3f> pts =
-            BeyondHinge(seen[order[i]].part_xyz, h_from_c, a.direction, a.point, outward.normalized(), options.refine_margin_m);
+            BeyondHinge(seen[order[i]].part_xyz, h_from_c, a.direction, a.point,
+                        outward.normalized(), options.refine_margin_m);
         if (static_cast<int>(pts.size()) >= options.clusters.min_points) {
           if (const std::optional<Plane> fit = FitPlane(pts)) {
             const Plane ph = TransformPlane(h_from_c, *fit);
@@ -288,8 +308,10 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
       }
     }
     if (!filter.initialised()) {
-      if (measured) filter.Initialise(*measured, variance);
-      else filter.Initialise(0.0, 1.0);  // nothing seen yet: a wide prior
+      if (measured)
+        filter.Initialise(*measured, variance);
+      else
+        filter.Initialise(0.0, 1.0);  // nothing seen yet: a wide prior
     } else {
       dt[i] = r.time_s - last_time;
       filter.Predict(theta_dot, dt[i]);
@@ -335,7 +357,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
   for (const dataset::Frame& f : dataset.frames()) {
     if (dataset.manifest().SensorOf(f).type == dataset::SensorType::kRgbd) rgbd.push_back(f.index);
   }
-  if (rgbd.empty()) throw InputError(dataset.manifest_path().string(), "/frames", "no frame of an rgbd sensor");
+  if (rgbd.empty())
+    throw InputError(dataset.manifest_path().string(), "/frames", "no frame of an rgbd sensor");
   if (!options.overlays.empty()) std::filesystem::create_directories(options.overlays);
   std::vector<Perception> seen(rgbd.size());
   ParallelFor(rgbd.size(), options.threads, [&](std::size_t i) {
@@ -358,13 +381,16 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
     r.parts = static_cast<int>(seen[i].parts.size());
     r.histogram = seen[i].histogram.counts;
     r.histogram_bins = seen[i].histogram.bins;
-    r.timings_ms = {seen[i].load_ms + seen[i].crop_ms, seen[i].normals_ms, seen[i].histogram_ms, seen[i].planes_ms, 0};
+    r.timings_ms = {seen[i].load_ms + seen[i].crop_ms, seen[i].normals_ms, seen[i].histogram_ms,
+                    seen[i].planes_ms, 0};
     if (!by_grasp.count(f.grasp)) grasp_order.push_back(f.grasp);
     by_grasp[f.grasp].push_back(i);
   }
   for (const std::string& grasp : grasp_order) {
     std::vector<std::size_t>& order = by_grasp[grasp];
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return run.frames[a].time_s < run.frames[b].time_s; });
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return run.frames[a].time_s < run.frames[b].time_s;
+    });
     GraspState st;
     FlapAngleFilter filter(options.filter);
     GraspResult g;
@@ -380,14 +406,17 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       if (st.flap_planes.size() < 2) return;
       std::vector<Plane> fw = st.flap_planes, hw = st.handle_planes;
       if (options.axis_window > 0) {
-        if (static_cast<int>(fw.size()) > options.axis_window) fw.erase(fw.begin(), fw.end() - options.axis_window);
-        if (static_cast<int>(hw.size()) > options.axis_window) hw.erase(hw.begin(), hw.end() - options.axis_window);
+        if (static_cast<int>(fw.size()) > options.axis_window)
+          fw.erase(fw.begin(), fw.end() - options.axis_window);
+        if (static_cast<int>(hw.size()) > options.axis_window)
+          hw.erase(hw.begin(), hw.end() - options.axis_window);
       }
       HingeAxis a = HingeFromPlanes(fw, hw, near, options.axis);
       if (!a.valid) return;
       if (!st.sign_fixed) {
         // Right-handed about k, the flap's first turn away from the handle is positive.
-        const double raw = NearestModPi(SignedAngle(nh, st.flap_planes.back().normal, a.direction), 0.0);
+        const double raw =
+            NearestModPi(SignedAngle(nh, st.flap_planes.back().normal, a.direction), 0.0);
         if (raw < 0) a.direction = -a.direction;
         st.sign_fixed = true;
       } else if (a.direction.dot(st.k_ref) < 0) {
@@ -410,7 +439,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         outward.normalize();
         for (const double side : {1.0, -1.0}) {
           const std::vector<Eigen::Vector3f> pts =
-              BeyondHinge(seen[hi].part_xyz, h_from_c, axis.direction, axis.point, side * outward, options.refine_margin_m);
+              BeyondHinge(seen[hi].part_xyz, h_from_c, axis.direction, axis.point, side * outward,
+                          options.refine_margin_m);
           if (static_cast<int>(pts.size()) < options.clusters.min_points) continue;
           const std::optional<Plane> fit = FitPlane(pts);
           if (!fit) continue;
@@ -453,7 +483,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       // flap_contact_m of the contact), when the frame gives the contact.
       auto touched = [&](std::size_t k) {
         if (!f.contact_in_camera) return true;
-        const std::size_t b = p.part_begin[k], e = k + 1 < p.part_begin.size() ? p.part_begin[k + 1] : p.part_xyz.size();
+        const std::size_t b = p.part_begin[k],
+                          e = k + 1 < p.part_begin.size() ? p.part_begin[k + 1] : p.part_xyz.size();
         const Eigen::Vector3f c = f.contact_in_camera->cast<float>();
         const float r2 = static_cast<float>(options.flap_contact_m * options.flap_contact_m);
         for (std::size_t i = b; i < e; ++i) {
@@ -495,15 +526,19 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           flap = handle;  // handle and flap still parallel: one plane
         } else {
           // The flap parallel to the handle (or hidden): its points lie beyond the hinge.
-          Eigen::Vector3d outward = (st.contacts.empty() ? handle->centroid : st.contacts.back().second) - axis.point;
+          Eigen::Vector3d outward =
+              (st.contacts.empty() ? handle->centroid : st.contacts.back().second) - axis.point;
           outward -= axis.direction * axis.direction.dot(outward);
           if (outward.norm() > 1e-6) {
             outward.normalize();
-            const std::vector<Eigen::Vector3f> beyond = BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, outward, options.beyond_hinge_m);
+            const std::vector<Eigen::Vector3f> beyond =
+                BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, outward,
+                            options.beyond_hinge_m);
             if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
               const std::optional<Plane> fp = FitPlane(beyond);
               // Parallel means parallel: anything else beyond the hinge is not the flap's face.
-              if (fp && LineAngle(hand_from_camera.rotation * fp->normal, st.handle_normal) < split) {
+              if (fp &&
+                  LineAngle(hand_from_camera.rotation * fp->normal, st.handle_normal) < split) {
                 flap = TransformPlane(hand_from_camera, *fp);
                 r.flap_parallel = true;
               }
@@ -511,12 +546,14 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           }
         }
       }
-      if (flap && handle && options.refine_flap && axis.valid && !r.flap_parallel && !st.contacts.empty()) {
+      if (flap && handle && options.refine_flap && axis.valid && !r.flap_parallel &&
+          !st.contacts.empty()) {
         Eigen::Vector3d outward = st.contacts.back().second - axis.point;
         outward -= axis.direction * axis.direction.dot(outward);
         if (outward.norm() > 1e-6) {
           const std::vector<Eigen::Vector3f> beyond =
-              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, outward.normalized(), options.refine_margin_m);
+              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point,
+                          outward.normalized(), options.refine_margin_m);
           if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
             const std::optional<Plane> fp = FitPlane(beyond);
             if (fp) {
@@ -527,7 +564,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           }
           // The handle's side likewise (kept when it is the handle's orientation).
           const std::vector<Eigen::Vector3f> behind =
-              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, -outward.normalized(), options.refine_margin_m);
+              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point,
+                          -outward.normalized(), options.refine_margin_m);
           if (static_cast<int>(behind.size()) >= options.clusters.min_points) {
             const std::optional<Plane> hp = FitPlane(behind);
             if (hp) {
@@ -539,11 +577,12 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       const bool combined = flap && handle && flap->centroid == handle->centroid;
       if (handle && flap && !combined && !r.flap_parallel) {
-        // Only a handle seen apart from the flap refines the reference. Their weighted mean replaces
-        // the first frame's plane (which spans handle and flap and is tilted by any step between
-        // their faces) once they hold as many points as it: a few narrow strips of handle between
-        // the hand and the hinge are less precise than one plane over both parts.
-        const Eigen::Vector3d n = handle->normal.dot(st.handle_normal) < 0 ? -handle->normal : handle->normal;
+        // Only a handle seen apart from the flap refines the reference. Their weighted mean
+        // replaces the first frame's plane (which spans handle and flap and is tilted by any step
+        // between their faces) once they hold as many points as it: a few narrow strips of handle
+        // between the hand and the hinge are less precise than one plane over both parts.
+        const Eigen::Vector3d n =
+            handle->normal.dot(st.handle_normal) < 0 ? -handle->normal : handle->normal;
         st.apart_sum += n * handle->inliers;
         st.apart_inliers += handle->inliers;
         if (st.apart_inliers >= st.initial_inliers) st.handle_normal = st.apart_sum;
@@ -552,7 +591,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         st.handle_planes.push_back(*handle);
         r.handle_plane = TransformPlane(f.camera_from_hand, *handle);
       }
-      const Eigen::Vector3d nh = st.have_handle ? Eigen::Vector3d(st.handle_normal.normalized()) : Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d nh = st.have_handle ? Eigen::Vector3d(st.handle_normal.normalized())
+                                                : Eigen::Vector3d::UnitZ();
       if (flap && combined) {
         // Handle and flap as one plane: the direction only, its normal's sigma at least 1 degree
         // (a step between the two faces tilts it).
@@ -571,7 +611,9 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       // first time it is valid), the history's planes are refit with the spatial split at the
       // hinge (pure where the normals' split mixed handle and flap), then the axis again.
       st.processed.push_back(oi);
-      const Eigen::Vector3d near = contact ? *contact : st.flap_planes.empty() ? Eigen::Vector3d::Zero() : st.flap_planes.back().centroid;
+      const Eigen::Vector3d near = contact                  ? *contact
+                                   : st.flap_planes.empty() ? Eigen::Vector3d::Zero()
+                                                            : st.flap_planes.back().centroid;
       solve_axis(near, nh);
       if (axis.valid && options.refine_flap && axis.spread_deg >= 1.5 * st.refit_spread_deg) {
         refit_history();
@@ -643,11 +685,13 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       if (flap) {
         r.flap_normal_in_camera = f.camera_from_hand.rotation * flap->normal;
       } else if (axis.valid && filter.initialised()) {
-        r.flap_normal_in_camera = f.camera_from_hand.rotation * RotateAbout(nh, axis.direction, filter.theta());
+        r.flap_normal_in_camera =
+            f.camera_from_hand.rotation * RotateAbout(nh, axis.direction, filter.theta());
         r.flap_normal_predicted = true;
       }
       if (axis.valid && contact) {
-        const Eigen::Vector3d foot = axis.point + axis.direction * axis.direction.dot(*contact - axis.point);
+        const Eigen::Vector3d foot =
+            axis.point + axis.direction * axis.direction.dot(*contact - axis.point);
         r.l2_in_hand_m = Eigen::Vector3d(foot - *contact);
         r.l1_in_hand_m = foot;
       }
@@ -658,9 +702,12 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
     if (g.frames_failed == g.frames) {
       g.reason = "no frame's cloud could be used: " + first_failure;
     } else if (!any_contact) {
-      g.reason = "no frame gives contact_in_camera: L2 and the flap's angular velocity (eq. 6) need the finger's contact point";
+      g.reason =
+          "no frame gives contact_in_camera: L2 and the flap's angular velocity (eq. 6) need the "
+          "finger's contact point";
     } else if (st.max_turn < options.min_turn_deg * kDeg) {
-      g.reason = "the flap never turned more than " + std::to_string(static_cast<int>(std::ceil(st.max_turn / kDeg))) +
+      g.reason = "the flap never turned more than " +
+                 std::to_string(static_cast<int>(std::ceil(st.max_turn / kDeg))) +
                  " degrees from the handle (needs " + std::to_string(options.min_turn_deg) +
                  "): the hinge cannot be found from planes that do not move";
     } else {
@@ -674,7 +721,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         SmoothAngles(dataset, seen, order, a, st.handle_normal.normalized(), options, &run.frames);
       }
       if (!a.valid) {
-        g.reason = "the flap's planes do not intersect in a line (spread " + std::to_string(a.spread_deg) + " degrees)";
+        g.reason = "the flap's planes do not intersect in a line (spread " +
+                   std::to_string(a.spread_deg) + " degrees)";
       } else {
         if (st.sign_fixed && a.direction.dot(st.k_ref) < 0) a.direction = -a.direction;
         g.usable = true;
@@ -682,21 +730,25 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         g.axis_spread_deg = a.spread_deg;
         g.axis_residual_m = a.residual_m;
         g.planes_used = a.planes_used;
-        // The contact rotated back to theta = 0 (filtered angles), its robust mean (per-axis median).
+        // The contact rotated back to theta = 0 (filtered angles), its robust mean (per-axis
+        // median).
         std::vector<double> xs, ys, zs;
         for (std::size_t oi : order) {
           const dataset::Frame& f = dataset.frame(run.frames[oi].frame_index);
           if (!f.contact_in_camera) continue;
           const Eigen::Vector3d c = f.camera_from_hand.Inverse() * *f.contact_in_camera;
-          const Eigen::Vector3d c0 = a.point + RotateAbout(c - a.point, a.direction, -run.frames[oi].theta_rad);
+          const Eigen::Vector3d c0 =
+              a.point + RotateAbout(c - a.point, a.direction, -run.frames[oi].theta_rad);
           xs.push_back(c0.x()), ys.push_back(c0.y()), zs.push_back(c0.z());
         }
         auto median = [](std::vector<double> v) {
-          std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+          std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
+                           v.end());
           return v[v.size() / 2];
         };
         g.contact0_in_hand_m = Eigen::Vector3d(median(xs), median(ys), median(zs));
-        const Eigen::Vector3d foot = a.point + a.direction * a.direction.dot(g.contact0_in_hand_m - a.point);
+        const Eigen::Vector3d foot =
+            a.point + a.direction * a.direction.dot(g.contact0_in_hand_m - a.point);
         g.axis_point_in_hand_m = foot;
         g.l1_in_hand_m = foot;
         g.l2_in_hand_m = foot - g.contact0_in_hand_m;

@@ -69,10 +69,10 @@ struct Perception {
   int tool_points = 0;
   int normals = 0;
   NormalHistogram histogram;
-  std::vector<Plane> parts;       // camera frame, largest first
+  std::vector<Plane> parts;                   // camera frame, largest first
   std::vector<std::vector<int>> part_points;  // cloud indices per part
-  std::vector<Eigen::Vector3f> part_xyz;      // the parts' points (camera frame), for the hinge split
-  std::vector<std::size_t> part_begin;        // where each part's points start in part_xyz
+  std::vector<Eigen::Vector3f> part_xyz;  // the parts' points (camera frame), for the hinge split
+  std::vector<std::size_t> part_begin;    // where each part's points start in part_xyz
   double crop_ms = 0, normals_ms = 0, histogram_ms = 0, planes_ms = 0, load_ms = 0;
 };
 
@@ -96,8 +96,9 @@ struct FrameRecord {
   std::optional<double> theta_measured_rad;
   bool measurement_used = false;
   double theta_rad = 0, theta_sigma_rad = 0, theta_dot_rad_per_s = 0;
-  double theta_causal_rad = 0;  // the causal filter's (eqs. 4-5 online); theta_rad when not smoothed
-  bool smoothed = false;        // theta_rad is the offline smoother's
+  double theta_causal_rad =
+      0;                  // the causal filter's (eqs. 4-5 online); theta_rad when not smoothed
+  bool smoothed = false;  // theta_rad is the offline smoother's
   std::optional<Eigen::Vector3d> l1_in_hand_m, l2_in_hand_m;
   std::array<double, 5> timings_ms{};  // load+crop, normals, histogram+segmentation, planes, track
   std::vector<int> histogram;          // bins x bins counts

@@ -62,10 +62,12 @@ nlohmann::ordered_json FrameRecordToJson(const FrameRecord& r) {
   return j;
 }
 
-FrameRecord FrameRecordFromJson(const nlohmann::json& record, const std::string& file, std::size_t line) {
+FrameRecord FrameRecordFromJson(const nlohmann::json& record, const std::string& file,
+                                std::size_t line) {
   const JsonView j(record, file, "line " + std::to_string(line) + ": ");
   if (!j.IsObject()) j.Fail("expected a JSON object");
-  if (j.At("format").String() != kFlapRecordFormat) j.At("format").Fail(std::string("expected \"") + kFlapRecordFormat + "\"");
+  if (j.At("format").String() != kFlapRecordFormat)
+    j.At("format").Fail(std::string("expected \"") + kFlapRecordFormat + "\"");
   FrameRecord r;
   r.frame_id = j.At("frame").NonEmptyString();
   r.grasp = j.At("grasp").String();

@@ -2,6 +2,12 @@
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <pcl/features/integral_image_normal.h>
+#include <pcl/features/normal_3d.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -12,12 +18,6 @@
 #include <limits>
 #include <numeric>
 #include <tuple>
-#include <pcl/features/integral_image_normal.h>
-#include <pcl/features/normal_3d.h>
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
-#include <pcl/search/kdtree.h>
 
 #include "toolframe/core/error.h"
 
@@ -27,9 +27,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
-bool Finite(const Eigen::Vector3f& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+bool Finite(const Eigen::Vector3f& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+}
 
-double DistanceToSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+double DistanceToSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                         const Eigen::Vector3d& b) {
   const Eigen::Vector3d ab = b - a;
   const double len2 = ab.squaredNorm();
   const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
@@ -39,10 +42,12 @@ double DistanceToSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, con
 }  // namespace
 
 bool HandBox::Contains(const Eigen::Vector3d& p, double padding_m) const {
-  return (p.array() >= min_m.array() - padding_m).all() && (p.array() <= max_m.array() + padding_m).all();
+  return (p.array() >= min_m.array() - padding_m).all() &&
+         (p.array() <= max_m.array() + padding_m).all();
 }
 
-std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const Rigid3& camera_from_hand,
+std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud,
+                                   const Rigid3& camera_from_hand,
                                    const std::optional<Eigen::Vector3d>& contact_in_camera,
                                    const std::optional<Eigen::Vector3d>& effector_in_camera,
                                    const CropOptions& options) {
@@ -78,12 +83,16 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
       continue;
     }
     bool robot = false;
-    for (const HandBox& b : options.self_boxes) robot = robot || b.Contains(ph, options.self_padding_m);
-    if (!robot && !options.self_mesh_samples.empty() && mesh_box.Contains(ph, options.self_padding_m)) {
-      const pcl::PointXYZ q(static_cast<float>(ph.x()), static_cast<float>(ph.y()), static_cast<float>(ph.z()));
+    for (const HandBox& b : options.self_boxes)
+      robot = robot || b.Contains(ph, options.self_padding_m);
+    if (!robot && !options.self_mesh_samples.empty() &&
+        mesh_box.Contains(ph, options.self_padding_m)) {
+      const pcl::PointXYZ q(static_cast<float>(ph.x()), static_cast<float>(ph.y()),
+                            static_cast<float>(ph.z()));
       robot = tree.nearestKSearch(q, 1, index, distance2) > 0 && distance2[0] <= padding2;
     }
-    if (!robot && finger) robot = DistanceToSegment(pc.cast<double>(), finger_a, finger_b) < options.finger_radius_m;
+    if (!robot && finger)
+      robot = DistanceToSegment(pc.cast<double>(), finger_a, finger_b) < options.finger_radius_m;
     mask[i] = robot ? 2 : 1;  // 2: the robot's, for the attachment test below
   }
   // Connected components on the grid; drop the small ones. When the self-filter removed anything,
@@ -97,7 +106,8 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
     std::vector<int> leaks;  // pixels continuing (in depth) into points outside the region
     std::deque<int> queue;
     for (int start = 0; start < static_cast<int>(n); ++start) {
-      if (mask[static_cast<std::size_t>(start)] != 1 || label[static_cast<std::size_t>(start)] >= 0) continue;
+      if (mask[static_cast<std::size_t>(start)] != 1 || label[static_cast<std::size_t>(start)] >= 0)
+        continue;
       const int id = static_cast<int>(components.size());
       components.emplace_back();
       touches.push_back(false);
@@ -135,8 +145,9 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
     // A surface that continues beyond the region is background (a held tool lies inside it).
     std::vector<bool> eligible(components.size());
     for (std::size_t c = 0; c < components.size(); ++c) {
-      eligible[c] = static_cast<int>(components[c].size()) >= options.min_component_points &&
-                    leaks[c] <= options.max_leak_fraction * static_cast<double>(components[c].size());
+      eligible[c] =
+          static_cast<int>(components[c].size()) >= options.min_component_points &&
+          leaks[c] <= options.max_leak_fraction * static_cast<double>(components[c].size());
     }
     for (std::size_t c = 0; c < components.size(); ++c) {
       keep[c] = eligible[c] && touches[c];
@@ -154,9 +165,11 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
           for (std::size_t a = 0; a < components.size() && !near; ++a) {
             if (!keep[a]) continue;
             for (std::size_t i = 0; i < components[c].size() && !near; i += 3) {
-              const Eigen::Vector3f& p = cloud.points_in_camera[static_cast<std::size_t>(components[c][i])];
+              const Eigen::Vector3f& p =
+                  cloud.points_in_camera[static_cast<std::size_t>(components[c][i])];
               for (std::size_t j = 0; j < components[a].size(); j += 3) {
-                if ((cloud.points_in_camera[static_cast<std::size_t>(components[a][j])] - p).squaredNorm() < attach2) {
+                if ((cloud.points_in_camera[static_cast<std::size_t>(components[a][j])] - p)
+                        .squaredNorm() < attach2) {
                   near = true;
                   break;
                 }
@@ -177,13 +190,17 @@ std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const R
   return mask;
 }
 
-std::vector<Eigen::Vector3f> SampleMeshSurface(const std::string& mesh_file, double spacing_m, double scale) {
+std::vector<Eigen::Vector3f> SampleMeshSurface(const std::string& mesh_file, double spacing_m,
+                                               double scale) {
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(mesh_file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  const aiScene* scene =
+      importer.ReadFile(mesh_file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
   if (scene == nullptr || scene->mNumMeshes == 0) {
-    throw InputError(mesh_file, "", std::string("cannot read the mesh: ") + importer.GetErrorString());
+    throw InputError(mesh_file, "",
+                     std::string("cannot read the mesh: ") + importer.GetErrorString());
   }
-  if (!(spacing_m > 0) || !(scale > 0)) throw InputError(mesh_file, "", "spacing and scale must be > 0");
+  if (!(spacing_m > 0) || !(scale > 0))
+    throw InputError(mesh_file, "", "spacing and scale must be > 0");
   std::vector<Eigen::Vector3f> out;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
@@ -196,7 +213,8 @@ std::vector<Eigen::Vector3f> SampleMeshSurface(const std::string& mesh_file, dou
         v[k] = scale * Eigen::Vector3d(a.x, a.y, a.z);
       }
       // A barycentric grid fine enough that neighbours are about `spacing_m` apart.
-      const double longest = std::max({(v[1] - v[0]).norm(), (v[2] - v[1]).norm(), (v[0] - v[2]).norm()});
+      const double longest =
+          std::max({(v[1] - v[0]).norm(), (v[2] - v[1]).norm(), (v[0] - v[2]).norm()});
       const int steps = std::clamp(static_cast<int>(std::ceil(longest / spacing_m)), 1, 2000);
       for (int i = 0; i <= steps; ++i) {
         for (int j = 0; i + j <= steps; ++j) {
@@ -212,17 +230,22 @@ std::vector<Eigen::Vector3f> SampleMeshSurface(const std::string& mesh_file, dou
 
 std::string NormalMethodName(NormalMethod method) {
   switch (method) {
-    case NormalMethod::kIntegralAverage3dGradient: return "integral-3d-gradient";
-    case NormalMethod::kIntegralCovariance: return "integral-covariance";
-    case NormalMethod::kIntegralAverageDepthChange: return "integral-depth-change";
-    case NormalMethod::kKdTree: return "kdtree";
+    case NormalMethod::kIntegralAverage3dGradient:
+      return "integral-3d-gradient";
+    case NormalMethod::kIntegralCovariance:
+      return "integral-covariance";
+    case NormalMethod::kIntegralAverageDepthChange:
+      return "integral-depth-change";
+    case NormalMethod::kKdTree:
+      return "kdtree";
   }
   return "?";
 }
 
 std::optional<NormalMethod> ParseNormalMethod(const std::string& name) {
-  for (NormalMethod m : {NormalMethod::kIntegralAverage3dGradient, NormalMethod::kIntegralCovariance,
-                         NormalMethod::kIntegralAverageDepthChange, NormalMethod::kKdTree}) {
+  for (NormalMethod m :
+       {NormalMethod::kIntegralAverage3dGradient, NormalMethod::kIntegralCovariance,
+        NormalMethod::kIntegralAverageDepthChange, NormalMethod::kKdTree}) {
     if (NormalMethodName(m) == name) return m;
   }
   return std::nullopt;
@@ -258,7 +281,8 @@ std::vector<Eigen::Vector3f> EstimateNormals(const dataset::OrganizedCloud& clou
     for (std::size_t k = 0; k < where.size(); ++k) {
       const pcl::Normal& q = normals[k];
       const Eigen::Vector3f v(q.normal_x, q.normal_y, q.normal_z);
-      if (Finite(v) && v.norm() > 0.5f) out[where[k]] = orient(cloud.points_in_camera[where[k]], v.normalized());
+      if (Finite(v) && v.norm() > 0.5f)
+        out[where[k]] = orient(cloud.points_in_camera[where[k]], v.normalized());
     }
     return out;
   }
@@ -288,7 +312,8 @@ std::vector<Eigen::Vector3f> EstimateNormals(const dataset::OrganizedCloud& clou
     for (int x = x0; x <= x1; ++x) {
       const std::size_t i = static_cast<std::size_t>(y * cloud.width + x);
       const Eigen::Vector3f& p = cloud.points_in_camera[i];
-      pcl::PointXYZ& q = sub->points[static_cast<std::size_t>((y - y0) * static_cast<int>(sub->width) + (x - x0))];
+      pcl::PointXYZ& q =
+          sub->points[static_cast<std::size_t>((y - y0) * static_cast<int>(sub->width) + (x - x0))];
       // Only the tool's points: the robot's and the background's do not blend into its normals.
       if (mask[i] && Finite(p)) {
         q = pcl::PointXYZ(p.x(), p.y(), p.z());
@@ -299,10 +324,17 @@ std::vector<Eigen::Vector3f> EstimateNormals(const dataset::OrganizedCloud& clou
   }
   pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
   switch (options.method) {
-    case NormalMethod::kIntegralAverage3dGradient: ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT); break;
-    case NormalMethod::kIntegralCovariance: ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX); break;
-    case NormalMethod::kIntegralAverageDepthChange: ne.setNormalEstimationMethod(ne.AVERAGE_DEPTH_CHANGE); break;
-    case NormalMethod::kKdTree: break;
+    case NormalMethod::kIntegralAverage3dGradient:
+      ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT);
+      break;
+    case NormalMethod::kIntegralCovariance:
+      ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
+      break;
+    case NormalMethod::kIntegralAverageDepthChange:
+      ne.setNormalEstimationMethod(ne.AVERAGE_DEPTH_CHANGE);
+      break;
+    case NormalMethod::kKdTree:
+      break;
   }
   ne.setMaxDepthChangeFactor(static_cast<float>(options.max_depth_change_factor));
   ne.setNormalSmoothingSize(static_cast<float>(options.smoothing_px));
@@ -313,7 +345,9 @@ std::vector<Eigen::Vector3f> EstimateNormals(const dataset::OrganizedCloud& clou
     for (int x = x0; x <= x1; ++x) {
       const std::size_t i = static_cast<std::size_t>(y * cloud.width + x);
       if (!mask[i]) continue;
-      const pcl::Normal& q = normals.points[static_cast<std::size_t>((y - y0) * static_cast<int>(sub->width) + (x - x0))];
+      const pcl::Normal& q =
+          normals
+              .points[static_cast<std::size_t>((y - y0) * static_cast<int>(sub->width) + (x - x0))];
       const Eigen::Vector3f v(q.normal_x, q.normal_y, q.normal_z);
       if (Finite(v) && v.norm() > 0.5f) out[i] = orient(cloud.points_in_camera[i], v.normalized());
     }
@@ -323,7 +357,10 @@ std::vector<Eigen::Vector3f> EstimateNormals(const dataset::OrganizedCloud& clou
 
 int NormalHistogram::BinOf(const Eigen::Vector3f& n) const {
   if (!Finite(n)) return -1;
-  auto bin = [&](float c) { return std::clamp(static_cast<int>(std::floor((c + 1.0f) * 0.5f * static_cast<float>(bins))), 0, bins - 1); };
+  auto bin = [&](float c) {
+    return std::clamp(static_cast<int>(std::floor((c + 1.0f) * 0.5f * static_cast<float>(bins))), 0,
+                      bins - 1);
+  };
   return bin(n.y()) * bins + bin(n.x());
 }
 
@@ -346,13 +383,15 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
                                const std::vector<std::uint8_t>& mask,
                                const NormalHistogram& histogram, const ClusterOptions& options) {
   const int nb = histogram.bins, bins = nb * nb;
-  const int floor_count = std::max(1, static_cast<int>(std::ceil(options.min_bin_fraction * histogram.total)));
+  const int floor_count =
+      std::max(1, static_cast<int>(std::ceil(options.min_bin_fraction * histogram.total)));
   // Watershed over the bins: in descending count, each bin joins its highest labelled neighbour; a
   // bin with none starts a blob (a local maximum).
   std::vector<int> order(static_cast<std::size_t>(bins));
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return histogram.counts[static_cast<std::size_t>(a)] > histogram.counts[static_cast<std::size_t>(b)];
+    return histogram.counts[static_cast<std::size_t>(a)] >
+           histogram.counts[static_cast<std::size_t>(b)];
   });
   std::vector<int> blob(static_cast<std::size_t>(bins), -1);
   std::vector<int> peak;  // per blob, its peak's count
@@ -367,7 +406,8 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
         const int x = bx + dx, y = by + dy;
         if ((dx == 0 && dy == 0) || x < 0 || y < 0 || x >= nb || y >= nb) continue;
         const int j = y * nb + x;
-        if (blob[static_cast<std::size_t>(j)] >= 0 && histogram.counts[static_cast<std::size_t>(j)] > best_count) {
+        if (blob[static_cast<std::size_t>(j)] >= 0 &&
+            histogram.counts[static_cast<std::size_t>(j)] > best_count) {
           best = blob[static_cast<std::size_t>(j)];
           best_count = histogram.counts[static_cast<std::size_t>(j)];
         }
@@ -386,7 +426,11 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
   const int nblobs = static_cast<int>(peak.size());
   std::vector<int> parent(static_cast<std::size_t>(nblobs));
   std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> root = [&](int a) { return parent[static_cast<std::size_t>(a)] == a ? a : parent[static_cast<std::size_t>(a)] = root(parent[static_cast<std::size_t>(a)]); };
+  std::function<int(int)> root = [&](int a) {
+    return parent[static_cast<std::size_t>(a)] == a
+               ? a
+               : parent[static_cast<std::size_t>(a)] = root(parent[static_cast<std::size_t>(a)]);
+  };
   std::vector<int> saddle(static_cast<std::size_t>(nblobs * nblobs), 0);
   for (int b = 0; b < bins; ++b) {
     const int lb = blob[static_cast<std::size_t>(b)];
@@ -398,27 +442,31 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
         if (x < 0 || y < 0 || x >= nb || y >= nb) continue;
         const int lj = blob[static_cast<std::size_t>(y * nb + x)];
         if (lj < 0 || lj == lb) continue;
-        const int m = std::min(histogram.counts[static_cast<std::size_t>(b)], histogram.counts[static_cast<std::size_t>(y * nb + x)]);
+        const int m = std::min(histogram.counts[static_cast<std::size_t>(b)],
+                               histogram.counts[static_cast<std::size_t>(y * nb + x)]);
         int& s = saddle[static_cast<std::size_t>(lb * nblobs + lj)];
         s = std::max(s, m);
       }
     }
   }
-  // Persistence order: the highest saddles first; a merged blob's peak is its higher one, so a small
-  // blob between two large ones joins one of them without bridging the two.
+  // Persistence order: the highest saddles first; a merged blob's peak is its higher one, so a
+  // small blob between two large ones joins one of them without bridging the two.
   std::vector<std::tuple<int, int, int>> pairs;  // (saddle, a, b)
   for (int a = 0; a < nblobs; ++a) {
     for (int b = a + 1; b < nblobs; ++b) {
-      const int s = std::max(saddle[static_cast<std::size_t>(a * nblobs + b)], saddle[static_cast<std::size_t>(b * nblobs + a)]);
+      const int s = std::max(saddle[static_cast<std::size_t>(a * nblobs + b)],
+                             saddle[static_cast<std::size_t>(b * nblobs + a)]);
       if (s > 0) pairs.emplace_back(s, a, b);
     }
   }
-  std::sort(pairs.begin(), pairs.end(), [](const auto& x, const auto& y) { return std::get<0>(x) > std::get<0>(y); });
+  std::sort(pairs.begin(), pairs.end(),
+            [](const auto& x, const auto& y) { return std::get<0>(x) > std::get<0>(y); });
   std::vector<int> root_peak = peak;
   for (const auto& [s, a, b] : pairs) {
     const int ra = root(a), rb = root(b);
     if (ra == rb) continue;
-    const int pa = root_peak[static_cast<std::size_t>(ra)], pb = root_peak[static_cast<std::size_t>(rb)];
+    const int pa = root_peak[static_cast<std::size_t>(ra)],
+              pb = root_peak[static_cast<std::size_t>(rb)];
     if (2 * s >= std::min(pa, pb)) {
       const int keep = pa >= pb ? ra : rb, gone = pa >= pb ? rb : ra;
       parent[static_cast<std::size_t>(gone)] = keep;
@@ -427,13 +475,18 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
   }
   // The merged blobs' masses; keep the two largest with enough points.
   std::vector<int> merged_mass(static_cast<std::size_t>(nblobs), 0);
-  for (int a = 0; a < nblobs; ++a) merged_mass[static_cast<std::size_t>(root(a))] += mass[static_cast<std::size_t>(a)];
+  for (int a = 0; a < nblobs; ++a)
+    merged_mass[static_cast<std::size_t>(root(a))] += mass[static_cast<std::size_t>(a)];
   std::vector<int> roots;
   for (int a = 0; a < nblobs; ++a) {
-    if (root(a) == a && merged_mass[static_cast<std::size_t>(a)] >= options.min_points) roots.push_back(a);
+    if (root(a) == a && merged_mass[static_cast<std::size_t>(a)] >= options.min_points)
+      roots.push_back(a);
   }
-  std::sort(roots.begin(), roots.end(), [&](int a, int b) { return merged_mass[static_cast<std::size_t>(a)] > merged_mass[static_cast<std::size_t>(b)]; });
-  if (static_cast<int>(roots.size()) > options.max_parts) roots.resize(static_cast<std::size_t>(options.max_parts));
+  std::sort(roots.begin(), roots.end(), [&](int a, int b) {
+    return merged_mass[static_cast<std::size_t>(a)] > merged_mass[static_cast<std::size_t>(b)];
+  });
+  if (static_cast<int>(roots.size()) > options.max_parts)
+    roots.resize(static_cast<std::size_t>(options.max_parts));
   std::vector<Part> parts(roots.size());
   if (parts.empty()) return parts;
   std::vector<int> part_of_bin(static_cast<std::size_t>(bins), -1);
@@ -461,7 +514,8 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
     for (std::size_t i = 0; i < normals.size(); ++i) {
       if (assign[i] >= 0) sum[static_cast<std::size_t>(assign[i])] += normals[i].cast<double>();
     }
-    for (std::size_t p = 0; p < parts.size(); ++p) means[p] = sum[p].norm() > 0 ? sum[p].normalized() : Eigen::Vector3d::UnitZ();
+    for (std::size_t p = 0; p < parts.size(); ++p)
+      means[p] = sum[p].norm() > 0 ? sum[p].normalized() : Eigen::Vector3d::UnitZ();
   };
   update_means();
   // Parts whose mean normals are closer than merge_deg become one (the later into the earlier);
@@ -477,8 +531,10 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
         }
         parts[a].bins.insert(parts[a].bins.end(), parts[b].bins.begin(), parts[b].bins.end());
         for (int& x : assign) {
-          if (x == static_cast<int>(b)) x = static_cast<int>(a);
-          else if (x > static_cast<int>(b)) --x;
+          if (x == static_cast<int>(b))
+            x = static_cast<int>(a);
+          else if (x > static_cast<int>(b))
+            --x;
         }
         parts.erase(parts.begin() + static_cast<std::ptrdiff_t>(b));
         means.erase(means.begin() + static_cast<std::ptrdiff_t>(b));
@@ -505,18 +561,21 @@ std::vector<Part> SegmentParts(const std::vector<Eigen::Vector3f>& normals,
   }
   if (merge_close()) update_means();
   for (std::size_t i = 0; i < normals.size(); ++i) {
-    if (assign[i] >= 0) parts[static_cast<std::size_t>(assign[i])].points.push_back(static_cast<int>(i));
+    if (assign[i] >= 0)
+      parts[static_cast<std::size_t>(assign[i])].points.push_back(static_cast<int>(i));
   }
   for (std::size_t p = 0; p < parts.size(); ++p) parts[p].mean_normal = means[p];
   std::vector<Part> kept;
   for (Part& p : parts) {
     if (static_cast<int>(p.points.size()) >= options.min_points) kept.push_back(std::move(p));
   }
-  std::sort(kept.begin(), kept.end(), [](const Part& a, const Part& b) { return a.points.size() > b.points.size(); });
+  std::sort(kept.begin(), kept.end(),
+            [](const Part& a, const Part& b) { return a.points.size() > b.points.size(); });
   return kept;
 }
 
-std::optional<Plane> FitPlane(const dataset::OrganizedCloud& cloud, const std::vector<int>& points, int iterations) {
+std::optional<Plane> FitPlane(const dataset::OrganizedCloud& cloud, const std::vector<int>& points,
+                              int iterations) {
   std::vector<Eigen::Vector3f> p;
   p.reserve(points.size());
   for (int i : points) p.push_back(cloud.points_in_camera[static_cast<std::size_t>(i)]);
@@ -556,7 +615,8 @@ std::optional<Plane> FitPlane(const std::vector<Eigen::Vector3f>& points, int it
       res[k] = std::abs(normal.dot(points[k].cast<double>()) - plane.offset_m);
     }
     std::vector<double> sorted = res;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    std::nth_element(sorted.begin(),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
     const double mad = sorted[sorted.size() / 2];
     const double c = std::max(3.0 * 1.4826 * mad, 0.001);
     double ss = 0;
@@ -569,7 +629,8 @@ std::optional<Plane> FitPlane(const std::vector<Eigen::Vector3f>& points, int it
     plane.inliers = inliers;
     plane.rms_m = inliers > 0 ? std::sqrt(ss / inliers) : 0.0;
     const double extent2 = 0.5 * (ev(1) + ev(2));
-    plane.normal_sigma_rad = std::max(plane.rms_m, 1e-4) / std::sqrt(std::max(1, inliers) * extent2);
+    plane.normal_sigma_rad =
+        std::max(plane.rms_m, 1e-4) / std::sqrt(std::max(1, inliers) * extent2);
   }
   if (plane.inliers < 3) return std::nullopt;
   return plane;
@@ -587,7 +648,8 @@ namespace {
 
 // The smallest arc (mod pi) containing all the normals' directions projected on the plane
 // perpendicular to k.
-double SpreadDeg(const std::vector<const Plane*>& planes, const std::vector<double>& weight, const Eigen::Vector3d& k) {
+double SpreadDeg(const std::vector<const Plane*>& planes, const std::vector<double>& weight,
+                 const Eigen::Vector3d& k) {
   Eigen::Vector3d u = k.unitOrthogonal(), v = k.cross(u);
   std::vector<double> angles;
   for (std::size_t i = 0; i < planes.size(); ++i) {
@@ -605,8 +667,9 @@ double SpreadDeg(const std::vector<const Plane*>& planes, const std::vector<doub
 
 }  // namespace
 
-HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes, const std::vector<Plane>& direction_planes,
-                          const Eigen::Vector3d& near, const AxisOptions& options) {
+HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes,
+                          const std::vector<Plane>& direction_planes, const Eigen::Vector3d& near,
+                          const AxisOptions& options) {
   HingeAxis axis;
   std::vector<const Plane*> all;
   for (const Plane& p : flap_planes) all.push_back(&p);
@@ -657,7 +720,8 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes, const std::vect
     k = es.eigenvectors().col(0);
     // Residuals n . k in units of each plane's sigma; Tukey at 4.685 of a robust scale >= 1.
     std::vector<double> r(all.size());
-    for (std::size_t i = 0; i < all.size(); ++i) r[i] = std::abs(all[i]->normal.dot(k)) / sigma_n(*all[i]);
+    for (std::size_t i = 0; i < all.size(); ++i)
+      r[i] = std::abs(all[i]->normal.dot(k)) / sigma_n(*all[i]);
     std::vector<double> s = r;
     std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2), s.end());
     const double scale = std::max(1.0, 1.4826 * s[s.size() / 2]);
@@ -668,7 +732,8 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes, const std::vect
   }
   // Keep a stable sign: toward the previous convention's +y is arbitrary; callers fix the sign.
   std::vector<const Plane*> flaps(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(nflap));
-  std::vector<double> flap_weight(robust.begin(), robust.begin() + static_cast<std::ptrdiff_t>(nflap));
+  std::vector<double> flap_weight(robust.begin(),
+                                  robust.begin() + static_cast<std::ptrdiff_t>(nflap));
   axis.direction = k;
   axis.spread_deg = SpreadDeg(flaps, flap_weight, k);
   // The point: least squares over the flap planes in the plane perpendicular to k.
@@ -678,13 +743,15 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes, const std::vect
   // near 0 by its prior.
   Eigen::Vector3d abd = Eigen::Vector3d::Zero();
   std::vector<double> pw(nflap, 1.0);
-  const bool with_offset = options.face_offset_sigma_m > 0 && axis.spread_deg >= options.offset_min_spread_deg;
+  const bool with_offset =
+      options.face_offset_sigma_m > 0 && axis.spread_deg >= options.offset_min_spread_deg;
   for (int it = 0; it <= options.iterations; ++it) {
     Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     for (std::size_t i = 0; i < nflap; ++i) {
       const Plane& p = *flaps[i];
-      const double sd2 = p.rms_m * p.rms_m / std::max(1, p.inliers) + std::pow(sigma_n(p) * 0.05, 2);
+      const double sd2 =
+          p.rms_m * p.rms_m / std::max(1, p.inliers) + std::pow(sigma_n(p) * 0.05, 2);
       const double w = flap_weight[i] * pw[i] / sd2;
       // n . (near + a u + b v) + delta = offset
       const Eigen::Vector3d g(p.normal.dot(u), p.normal.dot(v), with_offset ? 1.0 : 0.0);
@@ -692,12 +759,14 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes, const std::vect
       a += w * g * g.transpose();
       b += w * g * rhs;
     }
-    a(2, 2) += with_offset ? 1.0 / (options.face_offset_sigma_m * options.face_offset_sigma_m) : 1.0;
+    a(2, 2) +=
+        with_offset ? 1.0 / (options.face_offset_sigma_m * options.face_offset_sigma_m) : 1.0;
     if (std::abs(a.topLeftCorner<2, 2>().determinant()) < 1e-30) return axis;
     abd = a.ldlt().solve(b);
     const Eigen::Vector3d point = near + abd(0) * u + abd(1) * v;
     std::vector<double> r(nflap);
-    for (std::size_t i = 0; i < nflap; ++i) r[i] = std::abs(flaps[i]->normal.dot(point) + abd(2) - flaps[i]->offset_m);
+    for (std::size_t i = 0; i < nflap; ++i)
+      r[i] = std::abs(flaps[i]->normal.dot(point) + abd(2) - flaps[i]->offset_m);
     std::vector<double> s = r;
     std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2), s.end());
     const double scale = std::max(0.001, 1.4826 * s[s.size() / 2]);
@@ -745,12 +814,13 @@ bool FlapAngleFilter::Update(double measured_rad, double variance_rad2) {
   if (innovation * innovation > options_.gate_sigma * options_.gate_sigma * s) return false;
   const double w = options_.fixed_gain > 0 ? options_.fixed_gain : variance_ / s;
   theta_ += w * innovation;
-  variance_ = options_.fixed_gain > 0 ? (1 - w) * (1 - w) * variance_ + w * w * variance_rad2 : (1 - w) * variance_;
+  variance_ = options_.fixed_gain > 0 ? (1 - w) * (1 - w) * variance_ + w * w * variance_rad2
+                                      : (1 - w) * variance_;
   return true;
 }
 
-double AngularVelocity(const Eigen::Vector3d& contact, const Eigen::Vector3d& velocity, const Eigen::Vector3d& k,
-                       const Eigen::Vector3d& axis_point) {
+double AngularVelocity(const Eigen::Vector3d& contact, const Eigen::Vector3d& velocity,
+                       const Eigen::Vector3d& k, const Eigen::Vector3d& axis_point) {
   Eigen::Vector3d r = contact - axis_point;
   r -= k * k.dot(r);
   const double r2 = r.squaredNorm();

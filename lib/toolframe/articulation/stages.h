@@ -1,5 +1,5 @@
-// Paper 3's flap tracker (sec. III-B), one testable function per stage: the tool's points (region of
-// interest and robot self-filter in the hand frame), normals of the organized cloud, the 2D
+// Paper 3's flap tracker (sec. III-B), one testable function per stage: the tool's points (region
+// of interest and robot self-filter in the hand frame), normals of the organized cloud, the 2D
 // histogram of the normals' x and y components and its clusters, the parts, a robust plane per
 // part, the hinge axis from the flap's planes, and the Kalman filter of the flap angle (eqs. 4-6).
 // Eigen-only interface: PCL stays inside stages.cpp. docs/flap.md describes every stage.
@@ -50,7 +50,8 @@ struct CropOptions {
 
 // 1 for the tool's points (finite, inside the region, not the robot's, in a large enough
 // component), 0 otherwise; one entry per cloud point.
-std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud, const Rigid3& camera_from_hand,
+std::vector<std::uint8_t> ToolMask(const dataset::OrganizedCloud& cloud,
+                                   const Rigid3& camera_from_hand,
                                    const std::optional<Eigen::Vector3d>& contact_in_camera,
                                    const std::optional<Eigen::Vector3d>& effector_in_camera,
                                    const CropOptions& options);
@@ -110,9 +111,9 @@ struct ClusterOptions {
 
 // One part: the back-projected cluster of the histogram.
 struct Part {
-  std::vector<int> points;  // cloud indices
+  std::vector<int> points;                                // cloud indices
   Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero();  // unit, camera frame
-  std::vector<int> bins;                                   // the histogram bins of its blob
+  std::vector<int> bins;                                  // the histogram bins of its blob
 };
 
 // The histogram's blobs (local maxima grown downhill over bins above the floor), the two largest
@@ -128,7 +129,7 @@ struct Plane {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
   double offset_m = 0.0;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  double rms_m = 0.0;          // of the inliers' distances
+  double rms_m = 0.0;  // of the inliers' distances
   int inliers = 0;
   double normal_sigma_rad = 0.0;  // the normal's standard deviation, from the fit (rms, extent)
 };
@@ -144,8 +145,8 @@ struct HingeAxis {
   bool valid = false;
   Eigen::Vector3d direction = Eigen::Vector3d::UnitY();  // unit
   Eigen::Vector3d point = Eigen::Vector3d::Zero();       // the point nearest `near`
-  double spread_deg = 0.0;    // largest angle between the planes used (mod 180)
-  double residual_m = 0.0;    // RMS of the flap planes' offsets from the line
+  double spread_deg = 0.0;     // largest angle between the planes used (mod 180)
+  double residual_m = 0.0;     // RMS of the flap planes' offsets from the line
   double face_offset_m = 0.0;  // the visible faces' offset from the axis (a plate's half thickness)
   int planes_used = 0;
 };
@@ -178,9 +179,9 @@ double SignedAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eig
 // With `fixed_gain` > 0 the paper's manually tuned gain w; otherwise a scalar Kalman filter whose
 // gain follows from the process and the measurement variances, and an innovation gate.
 struct AngleFilterOptions {
-  double fixed_gain = 0.0;                 // w of eq. (5); 0 = from the variances
+  double fixed_gain = 0.0;                // w of eq. (5); 0 = from the variances
   double process_sigma_rad_per_s = 0.15;  // random-walk noise on the predicted angle
-  double gate_sigma = 4.0;                 // measurements beyond this many sigma are rejected
+  double gate_sigma = 4.0;                // measurements beyond this many sigma are rejected
 };
 class FlapAngleFilter {
  public:

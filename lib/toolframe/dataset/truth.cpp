@@ -68,7 +68,8 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
         frame.hinge = hinge;
       }
       if (const auto v = f.Find("flap_visible")) frame.flap_visible = v->Bool();
-      if (const auto v = f.Find("flap_normal_in_camera")) frame.flap_normal_in_camera = v->UnitVector3(1e-6);
+      if (const auto v = f.Find("flap_normal_in_camera"))
+        frame.flap_normal_in_camera = v->UnitVector3(1e-6);
       if (const auto v = f.Find("l1_m")) frame.l1_m = v->Number();
       if (const auto v = f.Find("l2_m")) frame.l2_m = v->Number();
       if (frame.tip_visible && !frame.tip_in_camera) {
