@@ -29,7 +29,7 @@ for ((i = 1; i <= seeds; ++i)); do
   "$bin" synth flap-depth --out "$d" --seed "$seed" --count 2 --frames "$frames" \
     --flap-length-m "$flap_l" --flap-width-m "$flap_w" --handle-length-m "$handle_l" \
     --angle-end-deg "$end" > /dev/null
-  "$bin" flap --dataset "$d" --out "$o" --self-box="$self_box" > /dev/null || true
+  "$bin" flap --dataset "$d" --out "$o" --self-box="$self_box" ${FLAP_FLAGS:-} > /dev/null || true
   "$bin" eval flap --dataset "$d" --records "$o/flap.jsonl" --tool "$o/tool.json" --out "$o" > /dev/null
   echo "seed $seed: flap ${flap_l}x${flap_w} m, handle ${handle_l} m, 0-${end} deg, ${frames} frames"
 done

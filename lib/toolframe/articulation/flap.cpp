@@ -230,7 +230,7 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
   out.planes_ms = Ms(t4, t5);
   if (!options.overlays.empty())
     WriteOverlay(options.overlays / (frame.id + ".png"), cloud, mask, out.part_points);
-  // The parts' points stay (as indices) for splitting a single part at the hinge later.
+  // The parts' points stay (part_xyz) for the splits at the hinge in the sequential pass.
   return out;
 }
 
@@ -258,8 +258,8 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
                   const std::vector<std::size_t>& order, const HingeAxis& a,
                   const Eigen::Vector3d& nh, const FlapOptions& options,
                   std::vector<FrameRecord>* records) {
-  // The handle's reference normal: the causal pass's (handles seen apart from the flap). The strip
-  // of handle between the hand and the hinge is too narrow for a refit behind the final hinge.
+  // `nh` is the causal pass's handle reference: the strip of handle between the hand and the hinge
+  // is too narrow for a refit behind the final hinge.
   const std::size_t n = order.size();
   std::vector<double> xf(n), pf(n), xp(n), pp(n), dt(n, 0.0);
   FlapAngleFilter filter(options.filter);
@@ -475,12 +475,12 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       // Which part is the handle (its normal is fixed in the hand frame) and which the flap.
       std::optional<Plane> handle, flap;  // hand frame
+      bool from_patch = false;            // the flap from the contact's patch, not a part of its own
       std::vector<Plane> parts_h;
       for (const Plane& pl : p.parts) parts_h.push_back(TransformPlane(hand_from_camera, pl));
-      // The handle's normal is fixed in the hand frame: once known (the first frame's part nearest
-      // the hand among the large ones, or its only part), every part is the handle when within
-      // split_deg of it, else the flap: the largest such that the finger touches (a point within
-      // flap_contact_m of the contact), when the frame gives the contact.
+      // The handle's normal is fixed in the hand frame: once known (below), every part is the
+      // handle when within split_deg of it, else the flap: the largest such that the finger
+      // touches (a point within flap_contact_m of the contact), when the frame gives the contact.
       auto touched = [&](std::size_t k) {
         if (!f.contact_in_camera) return true;
         const std::size_t b = p.part_begin[k],
@@ -521,6 +521,26 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         if (is_handle && !handle) handle = pl;
         if (!is_handle && !flap && touched(k)) flap = pl;
       }
+      if (handle && !flap && contact && options.contact_patch_m > 0) {
+        // No separate flap part: the normals' split has not emerged (small angles, noisy normals on
+        // a narrow flap). The flap is the surface the finger touches: the plane of the part's points
+        // within contact_patch_m of the contact, the flap when it is tilted from the handle.
+        std::vector<Eigen::Vector3f> patch;
+        const Eigen::Vector3f c = f.contact_in_camera->cast<float>();
+        const float r2 = static_cast<float>(options.contact_patch_m * options.contact_patch_m);
+        for (const Eigen::Vector3f& q : p.part_xyz) {
+          if ((q - c).squaredNorm() < r2) patch.push_back(q);
+        }
+        if (static_cast<int>(patch.size()) >= options.clusters.min_points) {
+          if (const std::optional<Plane> fp = FitPlane(patch)) {
+            const Plane ph = TransformPlane(hand_from_camera, *fp);
+            if (LineAngle(ph.normal, st.handle_normal) > options.patch_min_deg * kDeg) {
+              flap = ph;
+              from_patch = true;  // `handle` is still the part over both
+            }
+          }
+        }
+      }
       if (handle && !flap) {
         if (!axis.valid) {
           flap = handle;  // handle and flap still parallel: one plane
@@ -546,7 +566,7 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           }
         }
       }
-      if (flap && handle && options.refine_flap && axis.valid && !r.flap_parallel &&
+      if (flap && handle && options.refine_flap && axis.valid && !r.flap_parallel && !from_patch &&
           !st.contacts.empty()) {
         Eigen::Vector3d outward = st.contacts.back().second - axis.point;
         outward -= axis.direction * axis.direction.dot(outward);
@@ -575,8 +595,9 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           }
         }
       }
+      // `flap = handle` above (one plane over both): the same plane, so the same centroid.
       const bool combined = flap && handle && flap->centroid == handle->centroid;
-      if (handle && flap && !combined && !r.flap_parallel) {
+      if (handle && flap && !combined && !r.flap_parallel && !from_patch) {
         // Only a handle seen apart from the flap refines the reference. Their weighted mean
         // replaces the first frame's plane (which spans handle and flap and is tilted by any step
         // between their faces) once they hold as many points as it: a few narrow strips of handle
@@ -587,7 +608,7 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         st.apart_inliers += handle->inliers;
         if (st.apart_inliers >= st.initial_inliers) st.handle_normal = st.apart_sum;
       }
-      if (handle && !combined) {
+      if (handle && !combined && !from_patch) {
         st.handle_planes.push_back(*handle);
         r.handle_plane = TransformPlane(f.camera_from_hand, *handle);
       }

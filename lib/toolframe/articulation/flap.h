@@ -39,6 +39,10 @@ struct FlapOptions {
   // The flap is the part the finger touches: a point within this of the contact (the finger's
   // capsule removes up to finger_radius_m around it).
   double flap_contact_m = 0.03;
+  // Before the normals split, the flap is the plane of the points within contact_patch_m of the
+  // contact (0: off), when it is tilted more than patch_min_deg from the handle.
+  double contact_patch_m = 0.03;
+  double patch_min_deg = 2.0;
   // Once the axis is known, the flap's plane is refit to the parts' points lying more than
   // refine_margin_m beyond the hinge (a spatial split, pure where the normals' split is mixed).
   bool refine_flap = true;
