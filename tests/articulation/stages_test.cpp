@@ -5,7 +5,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <fstream>
 #include <random>
+
+#include "common/test_util.h"
 
 namespace toolframe::articulation {
 namespace {
@@ -310,6 +313,44 @@ TEST(ArticulationMask, RegionSelfFilterFingerAndBackground) {
   int plate = 0;
   for (std::uint8_t v : mt) plate += v;
   EXPECT_GT(plate, 3000) << "the plate (40 x 100 px) stays";
+}
+
+TEST(ArticulationMask, MeshSelfFilterRemovesPointsOnTheRobotsSurface) {
+  toolframe::testing::TempDir tmp;
+  // A 4 cm cube (OBJ, millimetres) centred at the hand's origin.
+  const std::string obj = (tmp.path() / "cube.obj").string();
+  {
+    std::ofstream f(obj);
+    for (int i = 0; i < 8; ++i) {
+      f << "v " << ((i & 1) ? 20 : -20) << " " << ((i & 2) ? 20 : -20) << " "
+        << ((i & 4) ? 20 : -20) << "\n";
+    }
+    f << "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n";
+  }
+  const std::vector<Eigen::Vector3f> samples = SampleMeshSurface(obj, 0.003, 0.001);
+  ASSERT_GT(samples.size(), 100u);
+  for (const Eigen::Vector3f& p : samples) {
+    EXPECT_LE(p.cwiseAbs().maxCoeff(), 0.0201f);  // on the cube, in metres
+  }
+  EXPECT_THROW(SampleMeshSurface((tmp.path() / "none.obj").string(), 0.003), InputError);
+  // A wall at the cube's front face (z = -0.02 in the hand frame, the hand 0.5 m from the camera):
+  // its points on the face are the robot's, the rest of the wall is not.
+  std::mt19937 rng(18);
+  const Eigen::Vector3d nz(0, 0, -1);
+  const dataset::OrganizedCloud c = RayCast({{nz, -0.48}}, 0.0, rng);
+  const Rigid3 camera_from_hand(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0.5));
+  CropOptions o;
+  o.self_mesh_samples = samples;
+  o.finger_radius_m = 0;
+  o.min_component_points = 1;
+  const std::vector<std::uint8_t> m = ToolMask(c, camera_from_hand, std::nullopt, std::nullopt, o);
+  auto at = [&](double xm, double ym) {
+    const int x = static_cast<int>(std::lround(xm / 0.48 * kF + kW / 2.0));
+    const int y = static_cast<int>(std::lround(ym / 0.48 * kF + kH / 2.0));
+    return m[static_cast<std::size_t>(y * kW + x)];
+  };
+  EXPECT_EQ(at(0.0, 0.0), 0) << "on the cube's face";
+  EXPECT_EQ(at(0.1, 0.05), 1) << "the wall beside it";
 }
 
 }  // namespace

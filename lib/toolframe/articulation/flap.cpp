@@ -167,6 +167,7 @@ std::string FlapOptions::Problem() const {
   if (!(filter.process_sigma_rad_per_s > 0) || !(filter.gate_sigma > 0))
     return "--process-sigma-deg-per-s, --gate-sigma: must be > 0";
   if (!(min_turn_deg > 0)) return "--min-turn-deg: must be > 0";
+  if (!(contact_patch_m >= 0)) return "--contact-patch-m: must be >= 0";
   return "";
 }
 
@@ -475,7 +476,7 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       // Which part is the handle (its normal is fixed in the hand frame) and which the flap.
       std::optional<Plane> handle, flap;  // hand frame
-      bool from_patch = false;            // the flap from the contact's patch, not a part of its own
+      bool from_patch = false;  // the flap from the contact's patch, not a part of its own
       std::vector<Plane> parts_h;
       for (const Plane& pl : p.parts) parts_h.push_back(TransformPlane(hand_from_camera, pl));
       // The handle's normal is fixed in the hand frame: once known (below), every part is the
@@ -523,8 +524,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       if (handle && !flap && contact && options.contact_patch_m > 0) {
         // No separate flap part: the normals' split has not emerged (small angles, noisy normals on
-        // a narrow flap). The flap is the surface the finger touches: the plane of the part's points
-        // within contact_patch_m of the contact, the flap when it is tilted from the handle.
+        // a narrow flap). The flap is the surface the finger touches: the plane of the part's
+        // points within contact_patch_m of the contact, the flap when it is tilted from the handle.
         std::vector<Eigen::Vector3f> patch;
         const Eigen::Vector3f c = f.contact_in_camera->cast<float>();
         const float r2 = static_cast<float>(options.contact_patch_m * options.contact_patch_m);

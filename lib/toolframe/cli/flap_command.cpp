@@ -49,6 +49,7 @@ nlohmann::json Config(const FlapOptions& o, const std::string& self_mesh) {
           {"merge_deg", o.clusters.merge_deg},
           {"max_point_deg", o.clusters.max_point_deg},
           {"largest_region", o.largest_region},
+          {"contact_patch_m", o.contact_patch_m},
           {"min_spread_deg", o.axis.min_spread_deg},
           {"face_offset_sigma_m", o.axis.face_offset_sigma_m},
           {"axis_window", o.axis_window},
@@ -178,6 +179,9 @@ FlapCommands::FlapCommands(CLI::App& app, CLI::App& eval) : state_(std::make_uni
                 "Angle filter: measurements beyond this many sigma are rejected");
   c->add_option("--min-turn-deg", o.min_turn_deg,
                 "The flap must turn this far, else the grasp is unusable");
+  c->add_option(
+      "--contact-patch-m", o.contact_patch_m,
+      "Before the normals split: the flap is the plane within this of the contact (0: off)");
   c->add_flag("--all-regions", s.all_regions,
               "A part keeps all its points, not only its largest connected region");
   c->add_flag("--causal", s.causal, "theta_rad is the causal filter's (no offline smoothing pass)");
