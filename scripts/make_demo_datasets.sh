@@ -8,16 +8,8 @@
 # scripts/demo.sh or cmake --build --preset ci).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=${TOOLFRAME:-}
-if [[ -z "$bin" ]]; then  # the newer of the two builds
-  for candidate in build/release/apps/toolframe/toolframe build/ci/apps/toolframe/toolframe; do
-    if [[ -x "$candidate" && ( -z "$bin" || "$candidate" -nt "$bin" ) ]]; then bin=$candidate; fi
-  done
-fi
-if [[ -z "$bin" || ! -x "$bin" ]]; then
-  echo "error: no toolframe binary (build one, or set TOOLFRAME)" >&2
-  exit 2
-fi
+# shellcheck source=scripts/toolframe_bin.sh
+source scripts/toolframe_bin.sh
 names=(stereo-drill-demo motion-drill-demo flap-demo)
 work=$(mktemp -d datasets/.demos-XXXXXX)
 trap 'rm -rf "$work"' EXIT

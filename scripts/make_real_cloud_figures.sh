@@ -12,16 +12,8 @@
 # Python: $PYTHON, else /usr/bin/python3 (numpy, matplotlib, PIL; scipy for the regions).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=${TOOLFRAME:-}
-if [[ -z "$bin" ]]; then  # the newer of the two builds
-  for candidate in build/release/apps/toolframe/toolframe build/ci/apps/toolframe/toolframe; do
-    if [[ -x "$candidate" && ( -z "$bin" || "$candidate" -nt "$bin" ) ]]; then bin=$candidate; fi
-  done
-fi
-if [[ -z "$bin" || ! -x "$bin" ]]; then
-  echo "error: no toolframe binary (build one: cmake --build --preset ci, or set TOOLFRAME)" >&2
-  exit 2
-fi
+# shellcheck source=scripts/toolframe_bin.sh
+source scripts/toolframe_bin.sh
 py=${PYTHON:-/usr/bin/python3}
 clouds=${POINTCLOUDS:-../shared/data/pointclouds}
 if [[ ! -d "$clouds" ]]; then
