@@ -46,7 +46,7 @@ add_test(NAME toolframe_e2e_stereo_tip_bad_dataset
 set_tests_properties(toolframe_e2e_stereo_tip_bad_dataset PROPERTIES LABELS "e2e" TIMEOUT 60
   PASS_REGULAR_EXPRESSION "error: .*no-such")
 # The flap tracker, its evaluation, and the tool it wrote (a revolute joint) validating and
-# exporting to URDF (the rigid frame; the joint is not exported yet), end to end on flap-demo.
+# exporting to URDF with its revolute joint, end to end on the embedded flap-demo.
 set(flap_dir ${CMAKE_CURRENT_BINARY_DIR}/e2e_flap)
 add_test(NAME toolframe_e2e_flap
   COMMAND sh -c "rm -rf '${flap_dir}' && T='$<TARGET_FILE:toolframe>' && D='${PROJECT_SOURCE_DIR}/datasets/flap-demo' && \
@@ -54,4 +54,4 @@ $T flap --dataset $D --out '${flap_dir}' --self-box=-0.05,-0.05,-0.2,0.05,0.05,0
 $T eval flap --dataset $D --records '${flap_dir}/flap.jsonl' --tool '${flap_dir}/tool.json' --out '${flap_dir}' && \
 $T tool validate '${flap_dir}/tool.json' && $T export --tool '${flap_dir}/tool.json' --format urdf")
 set_tests_properties(toolframe_e2e_flap PROPERTIES LABELS "e2e" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "hand_to_flap_contact")
+  PASS_REGULAR_EXPRESSION "type=\"revolute\"")

@@ -590,8 +590,39 @@ TEST(FormatsExport, ArticulatedToolWarnsThatJointsAreNotExported) {
   joint.type = "revolute";
   joint.child_frame = "flap";
   tool.joints.push_back(joint);
-  EXPECT_THAT(Export(Get("urdf"), tool, {}).warnings,
+  EXPECT_THAT(Export(Get("kuka"), tool, {}).warnings,
               ::testing::Contains(HasSubstr("only the rigid frame")));
+}
+
+TEST(FormatsExport, UrdfWritesTheRevoluteJointSoTheChainGivesTheMovedFrame) {
+  // The tool: the contact frame at angle 0, a hinge along y through (0.08, 0, 0.045).
+  tool::ToolFrame tool = MakeTool(Rigid3(Aa(0.3, kX), Eigen::Vector3d(0.135, 0.0, 0.043)), "wiper");
+  tool::Joint joint;
+  joint.type = "revolute";
+  joint.child_frame = "flap";
+  joint.axis_in_parent = Eigen::Vector3d(0, 1, 0);
+  joint.point_in_parent_m = Eigen::Vector3d(0.08, 0.0, 0.045);
+  joint.angle_rad = 0.7;
+  joint.range = std::make_pair(0.0, 1.9);
+  tool.joints.push_back(joint);
+  const ExportResult r = Export(Get("urdf"), tool, {});
+  EXPECT_THAT(r.warnings, ::testing::Not(::testing::Contains(HasSubstr("joint"))));
+  EXPECT_THAT(r.text, HasSubstr("type=\"revolute\""));
+  EXPECT_THAT(r.text, HasSubstr("<axis xyz=\"0.000000000 1.000000000 0.000000000\"/>"));
+  EXPECT_THAT(r.text, HasSubstr("lower=\"0.000000000\" upper=\"1.900000000\""));
+  // The chain's fixed part: origin = T(-point) * parent_from_child (9 decimals written).
+  const Rigid3 axis_from_child =
+      Rigid3(Eigen::Quaterniond::Identity(), -joint.point_in_parent_m) * tool.parent_from_child;
+  EXPECT_NEAR(axis_from_child.translation.x(), 0.055, 1e-12);
+  EXPECT_THAT(r.text, HasSubstr("xyz=\"0.055000000 0.000000000 -0.002000000\""));
+  // At q: T(p) R(q) T(-p) parent_from_child is the tool file's moved frame.
+  const Rigid3 at_q =
+      Rigid3(Eigen::Quaterniond::Identity(), joint.point_in_parent_m) *
+      Rigid3(Aa(joint.angle_rad, Eigen::Vector3d::UnitY()), Eigen::Vector3d::Zero()) *
+      axis_from_child;
+  const Rigid3 expected = tool::ParentFromJointChild(tool, joint);
+  EXPECT_NEAR((at_q.translation - expected.translation).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(at_q.rotation.angularDistance(expected.rotation), 0.0, 1e-12);
 }
 
 TEST(FormatsExport, HeaderCommentsDoNotBreakTheFormat) {

@@ -55,12 +55,16 @@ ExportResult Export(const Format& format, const tool::ToolFrame& tool,
     }
     effective.parent_frame = mount.parent_frame;
     effective.parent_from_child = mount.parent_from_child * tool.parent_from_child;
+    for (tool::Joint& joint : effective.joints) {  // axis and point are in the parent frame
+      joint.axis_in_parent = mount.parent_from_child.rotation * joint.axis_in_parent;
+      joint.point_in_parent_m = mount.parent_from_child * joint.point_in_parent_m;
+    }
   }
   if (!(effective.parent_from_child.translation.cwiseAbs().maxCoeff() <= tool::kMaxCoordinateM)) {
     throw ExportError("the translation is beyond " + std::to_string(tool::kMaxCoordinateM) +
                       " m: not a tool frame");
   }
-  if (!effective.joints.empty()) {
+  if (!effective.joints.empty() && format.name != "urdf") {  // URDF writes the joints too
     warnings.push_back("the tool has " + std::to_string(effective.joints.size()) +
                        " joint(s): only the rigid frame parent_from_child is exported");
   }

@@ -2,6 +2,7 @@
 // axes x, then y, then z: R = Rz(yaw) Ry(pitch) Rx(roll)), with the tool link as its child.
 #include <tinyxml2.h>
 
+#include <cmath>
 #include <sstream>
 
 #include "toolframe/core/error.h"
@@ -115,6 +116,47 @@ ExportResult WriteUrdf(const tool::ToolFrame& tool, const ExportOptions& options
       << f(rpy.x()) << " " << f(rpy.y()) << " " << f(rpy.z()) << "\"/>\n"
       << "</joint>\n"
       << "<link name=\"" << XmlEscape(child) << "\"/>\n";
+  // Each joint of an articulated tool (docs/tool-file.md: it moves its own child frame, which at
+  // angle 0 coincides with the tool's child frame): a revolute or prismatic joint at the joint's
+  // point with the joint's axis (hand-aligned, so the axis is as in the tool file), then a fixed
+  // joint to the moved frame; at joint value q the chain gives tool::ParentFromJointChild.
+  for (const tool::Joint& j : tool.joints) {
+    if (j.type != "revolute" && j.type != "prismatic") continue;
+    const std::string axis_link = j.child_frame + "_axis";
+    const Rigid3 axis_from_child =
+        Rigid3(Eigen::Quaterniond::Identity(), -j.point_in_parent_m) * tool.parent_from_child;
+    const Eigen::Vector3d& q = axis_from_child.translation;
+    const Eigen::Vector3d qrpy =
+        EulerFromMatrix(EulerConvention::kFixedXYZ, axis_from_child.RotationMatrix());
+    const Eigen::Vector3d a = j.axis_in_parent.normalized();
+    const bool revolute = j.type == "revolute";
+    const std::pair<double, double> range = j.range    ? *j.range
+                                            : revolute ? std::make_pair(-M_PI, M_PI)
+                                                       : std::make_pair(-1.0, 1.0);
+    out << "<!-- " << j.type << " joint \"" << XmlCommentSafe(j.child_frame) << "\" measured at "
+        << (revolute ? f(j.angle_rad) + " rad" : f(j.position_m) + " m")
+        << "; URDF has no joint value: give it in joint_states. Passive (effort and velocity 0). "
+           "-->\n"
+        << "<joint name=\"" << XmlEscape(parent + "_to_" + axis_link) << "\" type=\"" << j.type
+        << "\">\n"
+        << "  <parent link=\"" << XmlEscape(parent) << "\"/>\n"
+        << "  <child link=\"" << XmlEscape(axis_link) << "\"/>\n"
+        << "  <origin xyz=\"" << f(j.point_in_parent_m.x()) << " " << f(j.point_in_parent_m.y())
+        << " " << f(j.point_in_parent_m.z()) << "\" rpy=\"0 0 0\"/>\n"
+        << "  <axis xyz=\"" << f(a.x()) << " " << f(a.y()) << " " << f(a.z()) << "\"/>\n"
+        << "  <limit lower=\"" << f(range.first) << "\" upper=\"" << f(range.second)
+        << "\" effort=\"0\" velocity=\"0\"/>\n"
+        << "</joint>\n"
+        << "<link name=\"" << XmlEscape(axis_link) << "\"/>\n"
+        << "<joint name=\"" << XmlEscape(axis_link + "_to_" + j.child_frame)
+        << "\" type=\"fixed\">\n"
+        << "  <parent link=\"" << XmlEscape(axis_link) << "\"/>\n"
+        << "  <child link=\"" << XmlEscape(j.child_frame) << "\"/>\n"
+        << "  <origin xyz=\"" << f(q.x()) << " " << f(q.y()) << " " << f(q.z()) << "\" rpy=\""
+        << f(qrpy.x()) << " " << f(qrpy.y()) << " " << f(qrpy.z()) << "\"/>\n"
+        << "</joint>\n"
+        << "<link name=\"" << XmlEscape(j.child_frame) << "\"/>\n";
+  }
   result.text = out.str();
   return result;
 }
