@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 
+#include "toolframe/articulation/stages.h"
 #include "toolframe/core/error.h"
 
 namespace toolframe::articulation {
@@ -27,10 +28,6 @@ double Rms(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x * x;
   return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
-}
-
-nlohmann::ordered_json StatsJson(const Stats& s) {
-  return {{"n", s.n}, {"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
 }
 
 }  // namespace
@@ -103,7 +100,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
         const Eigen::Vector3d k = f.camera_from_hand.rotation * r->axis_in_hand;
         const Eigen::Vector3d p = f.camera_from_hand * r->axis_point_in_hand_m;
         turn_deg.push_back(std::abs(h.angle_rad - angle0) / kDeg);
-        all_axis_err.push_back(std::acos(std::min(1.0, std::abs(k.dot(h.axis_in_camera)))) / kDeg);
+        all_axis_err.push_back(LineAngle(k, h.axis_in_camera) / kDeg);
         all_point_err.push_back(DistanceToLine(p, h.point_in_camera, h.axis_in_camera) * 1000.0);
       }
       if (std::abs(h.angle_rad - angle0) < options.turned_deg * kDeg) continue;
@@ -112,7 +109,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
       ++g.frames_axis_valid;
       const Eigen::Vector3d k = f.camera_from_hand.rotation * r->axis_in_hand;
       const Eigen::Vector3d p = f.camera_from_hand * r->axis_point_in_hand_m;
-      axis_err.push_back(std::acos(std::min(1.0, std::abs(k.dot(h.axis_in_camera)))) / kDeg);
+      axis_err.push_back(LineAngle(k, h.axis_in_camera) / kDeg);
       point_err.push_back(DistanceToLine(p, h.point_in_camera, h.axis_in_camera) * 1000.0);
       if (f.contact_in_camera) {
         // L1 = F - hand and L2 = F - contact share their error: the foot F of the contact on the
@@ -161,7 +158,7 @@ FlapEvalReport EvaluateFlap(const dataset::Dataset& dataset, const dataset::Trut
         const dataset::Frame& f = dataset.frame(index.at(recs.back()->frame_id));
         const dataset::HingeTruth& h = *truth.FindFrame(f.id)->hinge;
         const Eigen::Vector3d k = f.camera_from_hand.rotation * fin->axis_in_hand;
-        g.final_axis_error_deg = std::acos(std::min(1.0, std::abs(k.dot(h.axis_in_camera)))) / kDeg;
+        g.final_axis_error_deg = LineAngle(k, h.axis_in_camera) / kDeg;
         g.final_point_error_mm = DistanceToLine(f.camera_from_hand * fin->point_in_hand_m,
                                                 h.point_in_camera, h.axis_in_camera) *
                                  1000.0;
@@ -211,21 +208,21 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
                      {"point_mm", o.point_tolerance_mm}};
   j["grasps"] = r.grasps.size();
   j["grasps_usable"] = r.grasps_usable;
-  j["axis_error_deg"] = StatsJson(r.axis_error_deg);
+  j["axis_error_deg"] = StatsToJson(r.axis_error_deg);
   j["axis_within_tolerance"] = r.axis_within_tolerance;
-  j["axis_point_error_mm"] = StatsJson(r.point_error_mm);
+  j["axis_point_error_mm"] = StatsToJson(r.point_error_mm);
   j["axis_point_within_tolerance"] = r.point_within_tolerance;
-  j["l1_l2_error_mm"] = StatsJson(r.foot_error_mm);
+  j["l1_l2_error_mm"] = StatsToJson(r.foot_error_mm);
   j["theta_rms_deg"] = r.theta_rms_deg;
   j["theta_rms_invisible_deg"] = r.theta_rms_invisible_deg;
   j["theta_causal_rms_deg"] = r.theta_causal_rms_deg;
-  j["grasp_theta_rms_deg"] = StatsJson(r.grasp_theta_rms_deg);
-  j["axis_converged_turn_deg"] = StatsJson(r.axis_converged_deg);
+  j["grasp_theta_rms_deg"] = StatsToJson(r.grasp_theta_rms_deg);
+  j["axis_converged_turn_deg"] = StatsToJson(r.axis_converged_deg);
   j["grasps_axis_converged"] = r.grasps_axis_converged;
-  j["axis_point_converged_turn_deg"] = StatsJson(r.point_converged_deg);
+  j["axis_point_converged_turn_deg"] = StatsToJson(r.point_converged_deg);
   j["grasps_axis_point_converged"] = r.grasps_point_converged;
-  j["final_axis_error_deg"] = StatsJson(r.final_axis_error_deg);
-  j["final_axis_point_error_mm"] = StatsJson(r.final_point_error_mm);
+  j["final_axis_error_deg"] = StatsToJson(r.final_axis_error_deg);
+  j["final_axis_point_error_mm"] = StatsToJson(r.final_point_error_mm);
   nlohmann::ordered_json gs = nlohmann::ordered_json::array();
   for (const GraspFlapEval& g : r.grasps) {
     nlohmann::ordered_json x = {
@@ -234,12 +231,12 @@ nlohmann::ordered_json FlapReportToJson(const FlapEvalReport& r, const FlapEvalO
         {"frames_turned", g.frames_turned},
         {"frames_axis_valid", g.frames_axis_valid},
         {"frames_invisible", g.frames_invisible},
-        {"axis_error_deg", StatsJson(g.axis_error_deg)},
+        {"axis_error_deg", StatsToJson(g.axis_error_deg)},
         {"axis_within_tolerance", g.axis_within_tolerance},
-        {"axis_point_error_mm", StatsJson(g.point_error_mm)},
+        {"axis_point_error_mm", StatsToJson(g.point_error_mm)},
         {"axis_point_within_tolerance", g.point_within_tolerance},
-        {"l1_l2_error_mm", StatsJson(g.foot_error_mm)},
-        {"effector_distance_error_mm", StatsJson(g.effector_distance_error_mm)},
+        {"l1_l2_error_mm", StatsToJson(g.foot_error_mm)},
+        {"effector_distance_error_mm", StatsToJson(g.effector_distance_error_mm)},
         {"theta_rms_deg", g.theta_rms_deg},
         {"theta_rms_invisible_deg", g.theta_rms_invisible_deg},
         {"theta_causal_rms_deg", g.theta_causal_rms_deg},

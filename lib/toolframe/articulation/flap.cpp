@@ -23,11 +23,6 @@ double Ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::ti
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// Angle between two plane normals (unsigned, normals are lines), radians.
-double LineAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized()))));
-}
-
 // The value of x + m pi (m integer) nearest to `near`.
 double NearestModPi(double x, double near) { return x + kPi * std::round((near - x) / kPi); }
 
@@ -81,6 +76,14 @@ std::optional<Eigen::Vector3d> Velocity(
   }
   if (stt <= 0) return std::nullopt;
   return Eigen::Vector3d(stp / stt);
+}
+
+// The unit direction from the axis toward `point`, perpendicular to the axis; nullopt on it.
+std::optional<Eigen::Vector3d> Outward(const Eigen::Vector3d& point, const HingeAxis& axis) {
+  Eigen::Vector3d d = point - axis.point;
+  d -= axis.direction * axis.direction.dot(d);
+  if (d.norm() <= 1e-6) return std::nullopt;
+  return Eigen::Vector3d(d.normalized());
 }
 
 // The points (camera frame) lying more than `margin` beyond the hinge in the direction `outward`
@@ -262,7 +265,7 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
   // `nh` is the causal pass's handle reference: the strip of handle between the hand and the hinge
   // is too narrow for a refit behind the final hinge.
   const std::size_t n = order.size();
-  std::vector<double> xf(n), pf(n), xp(n), pp(n), dt(n, 0.0);
+  std::vector<double> xf(n), pf(n), xp(n), pp(n);
   FlapAngleFilter filter(options.filter);
   std::vector<std::pair<double, Eigen::Vector3d>> contacts;
   std::vector<double> rejected;
@@ -283,12 +286,10 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
     // agrees with that part's within 10 degrees: beyond the hinge in the edge-on phase there can be
     // other surfaces (the finger's side, clutter).
     if (contact && r.flap_visible && r.flap_plane && !seen[order[i]].part_xyz.empty()) {
-      Eigen::Vector3d outward = *contact - a.point;
-      outward -= a.direction * a.direction.dot(outward);
-      if (outward.norm() > 1e-6) {
+      if (const std::optional<Eigen::Vector3d> outward = Outward(*contact, a)) {
         const std::vector<Eigen::Vector3f> pts =
-            BeyondHinge(seen[order[i]].part_xyz, h_from_c, a.direction, a.point,
-                        outward.normalized(), options.refine_margin_m);
+            BeyondHinge(seen[order[i]].part_xyz, h_from_c, a.direction, a.point, *outward,
+                        options.refine_margin_m);
         if (static_cast<int>(pts.size()) >= options.clusters.min_points) {
           if (const std::optional<Plane> fit = FitPlane(pts)) {
             const Plane ph = TransformPlane(h_from_c, *fit);
@@ -314,8 +315,7 @@ void SmoothAngles(const dataset::Dataset& dataset, const std::vector<Perception>
       else
         filter.Initialise(0.0, 1.0);  // nothing seen yet: a wide prior
     } else {
-      dt[i] = r.time_s - last_time;
-      filter.Predict(theta_dot, dt[i]);
+      filter.Predict(theta_dot, r.time_s - last_time);
       xp[i] = filter.theta(), pp[i] = filter.variance();
       if (measured) {
         if (filter.Update(*measured, variance)) {
@@ -434,13 +434,12 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         const dataset::Frame& hf = dataset.frame(run.frames[hi].frame_index);
         if (!hf.contact_in_camera || seen[hi].part_xyz.empty()) continue;
         const Rigid3 h_from_c = hf.camera_from_hand.Inverse();
-        Eigen::Vector3d outward = h_from_c * *hf.contact_in_camera - axis.point;
-        outward -= axis.direction * axis.direction.dot(outward);
-        if (outward.norm() < 1e-6) continue;
-        outward.normalize();
+        const std::optional<Eigen::Vector3d> outward =
+            Outward(h_from_c * *hf.contact_in_camera, axis);
+        if (!outward) continue;
         for (const double side : {1.0, -1.0}) {
           const std::vector<Eigen::Vector3f> pts =
-              BeyondHinge(seen[hi].part_xyz, h_from_c, axis.direction, axis.point, side * outward,
+              BeyondHinge(seen[hi].part_xyz, h_from_c, axis.direction, axis.point, side * *outward,
                           options.refine_margin_m);
           if (static_cast<int>(pts.size()) < options.clusters.min_points) continue;
           const std::optional<Plane> fit = FitPlane(pts);
@@ -547,13 +546,10 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           flap = handle;  // handle and flap still parallel: one plane
         } else {
           // The flap parallel to the handle (or hidden): its points lie beyond the hinge.
-          Eigen::Vector3d outward =
-              (st.contacts.empty() ? handle->centroid : st.contacts.back().second) - axis.point;
-          outward -= axis.direction * axis.direction.dot(outward);
-          if (outward.norm() > 1e-6) {
-            outward.normalize();
+          if (const std::optional<Eigen::Vector3d> outward = Outward(
+                  st.contacts.empty() ? handle->centroid : st.contacts.back().second, axis)) {
             const std::vector<Eigen::Vector3f> beyond =
-                BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, outward,
+                BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, *outward,
                             options.beyond_hinge_m);
             if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
               const std::optional<Plane> fp = FitPlane(beyond);
@@ -569,12 +565,11 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       if (flap && handle && options.refine_flap && axis.valid && !r.flap_parallel && !from_patch &&
           !st.contacts.empty()) {
-        Eigen::Vector3d outward = st.contacts.back().second - axis.point;
-        outward -= axis.direction * axis.direction.dot(outward);
-        if (outward.norm() > 1e-6) {
+        if (const std::optional<Eigen::Vector3d> outward =
+                Outward(st.contacts.back().second, axis)) {
           const std::vector<Eigen::Vector3f> beyond =
-              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point,
-                          outward.normalized(), options.refine_margin_m);
+              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, *outward,
+                          options.refine_margin_m);
           if (static_cast<int>(beyond.size()) >= options.clusters.min_points) {
             const std::optional<Plane> fp = FitPlane(beyond);
             if (fp) {
@@ -585,8 +580,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
           }
           // The handle's side likewise (kept when it is the handle's orientation).
           const std::vector<Eigen::Vector3f> behind =
-              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point,
-                          -outward.normalized(), options.refine_margin_m);
+              BeyondHinge(p.part_xyz, hand_from_camera, axis.direction, axis.point, -*outward,
+                          options.refine_margin_m);
           if (static_cast<int>(behind.size()) >= options.clusters.min_points) {
             const std::optional<Plane> hp = FitPlane(behind);
             if (hp) {
@@ -738,15 +733,14 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       mean_contact /= static_cast<double>(st.contacts.size());
       if (axis.valid && options.refine_flap) refit_history();  // pure planes for the final fit
       HingeAxis a = HingeFromPlanes(st.flap_planes, st.handle_planes, mean_contact, options.axis);
+      if (st.sign_fixed && a.direction.dot(st.k_ref) < 0) a.direction = -a.direction;
       if (a.valid && options.smooth) {
-        if (st.sign_fixed && a.direction.dot(st.k_ref) < 0) a.direction = -a.direction;
         SmoothAngles(dataset, seen, order, a, st.handle_normal.normalized(), options, &run.frames);
       }
       if (!a.valid) {
         g.reason = "the flap's planes do not intersect in a line (spread " +
                    std::to_string(a.spread_deg) + " degrees)";
       } else {
-        if (st.sign_fixed && a.direction.dot(st.k_ref) < 0) a.direction = -a.direction;
         g.usable = true;
         g.axis_in_hand = a.direction;
         g.axis_spread_deg = a.spread_deg;

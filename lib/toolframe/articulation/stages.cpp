@@ -20,6 +20,7 @@
 #include <tuple>
 
 #include "toolframe/core/error.h"
+#include "toolframe/core/numbers.h"
 
 namespace toolframe::articulation {
 namespace {
@@ -786,6 +787,11 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes,
   for (std::size_t i = 0; i < nflap; ++i) axis.planes_used += flap_weight[i] * pw[i] > 0 ? 1 : 0;
   axis.valid = axis.spread_deg >= options.min_spread_deg && axis.point.allFinite();
   return axis;
+}
+
+double LineAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double angle = AngleBetween(a, b);
+  return std::min(angle, kPi - angle);
 }
 
 Eigen::Vector3d RotateAbout(const Eigen::Vector3d& v, const Eigen::Vector3d& k, double angle) {

@@ -170,6 +170,10 @@ HingeAxis HingeFromPlanes(const std::vector<Plane>& flap_planes,
                           const std::vector<Plane>& direction_planes, const Eigen::Vector3d& near,
                           const AxisOptions& options);
 
+// The angle between two lines (plane normals, axes: their sign carries no meaning), radians in
+// [0, pi/2] (core's AngleBetween of the directions, folded).
+double LineAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
 // Rodrigues' formula (paper 3): v rotated by `angle` about the unit axis k.
 Eigen::Vector3d RotateAbout(const Eigen::Vector3d& v, const Eigen::Vector3d& k, double angle);
 // The signed angle from a to b about k (right-handed), (-pi, pi].

@@ -5,6 +5,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 namespace toolframe {
 
@@ -52,6 +53,10 @@ Stats ComputeStats(std::vector<double> v) {
       v.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(v.size()))) - 1)];
   s.max = v.back();
   return s;
+}
+
+nlohmann::ordered_json StatsToJson(const Stats& s) {
+  return {{"n", s.n}, {"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
 }
 
 }  // namespace toolframe

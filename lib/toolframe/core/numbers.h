@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -30,5 +31,7 @@ struct Stats {
   double mean = 0, median = 0, p95 = 0, max = 0;
 };
 Stats ComputeStats(std::vector<double> values);
+// {"n", "mean", "median", "p95", "max"}, in that order (eval.json files).
+nlohmann::ordered_json StatsToJson(const Stats& stats);
 
 }  // namespace toolframe

@@ -30,10 +30,6 @@ double TipRadiusPx(const std::filesystem::path& label_file, const Eigen::Vector2
   return std::sqrt(n / kPi);
 }
 
-nlohmann::ordered_json StatsJson(const Stats& s) {
-  return {{"n", s.n}, {"mean", s.mean}, {"median", s.median}, {"p95", s.p95}, {"max", s.max}};
-}
-
 }  // namespace
 
 EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
@@ -134,14 +130,14 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& o) {
   j["robot"] = {{"visible_frames", r.robot_visible},
                 {"hits", r.robot_hits},
                 {"hit_rate", r.robot_visible ? double(r.robot_hits) / r.robot_visible : 0.0},
-                {"error_px", StatsJson(r.robot_error_px)}};
+                {"error_px", StatsToJson(r.robot_error_px)}};
   j["demonstration"] = {
       {"visible_frames", r.demo_visible},
       {"hits_strongest", r.demo_hits},
       {"hits_any_candidate", r.demo_hits_any},
       {"hit_rate_strongest", r.demo_visible ? double(r.demo_hits) / r.demo_visible : 0.0},
       {"hit_rate_any", r.demo_visible ? double(r.demo_hits_any) / r.demo_visible : 0.0},
-      {"error_px", StatsJson(r.demo_error_px)}};
+      {"error_px", StatsToJson(r.demo_error_px)}};
   j["frames_tip_not_visible"] = r.not_visible;
   j["frames_failed"] = r.failed;
   nlohmann::ordered_json g = nlohmann::ordered_json::array();
@@ -152,7 +148,7 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& o) {
     g.push_back(x);
   }
   j["grasps"] = g;
-  j["grasp_tip_error_mm"] = StatsJson(r.grasp_error_mm);
+  j["grasp_tip_error_mm"] = StatsToJson(r.grasp_error_mm);
   nlohmann::ordered_json f = nlohmann::ordered_json::array();
   for (const FrameEval& e : r.frames) {
     nlohmann::ordered_json x = {{"frame", e.frame_id}, {"visible", e.visible}, {"found", e.found}};
