@@ -88,6 +88,33 @@ TEST(Flap, RecoversTheHingeAngleAndLengthsOfASweep) {
   EXPECT_NEAR(again.theta_rms_deg, report.theta_rms_deg, 1e-9);
 }
 
+TEST(Flap, ANarrowFlapWithoutAPartOfItsOwnIsMeasuredFromTheContactPatch) {
+  // A 6 x 3.5 cm flap: its normals form no blob of their own for the first ~25 degrees (one
+  // part). The flap is then the plane of the tool points around the contact, the reference the
+  // patch at rest; without them the angle stays 0 there (errors of 5-25 degrees).
+  TempDir tmp;
+  synth::FlapDepthOptions s;
+  s.seed = 35;
+  s.frames = 30;
+  s.angle_end_deg = 100;
+  s.flap_length_m = 0.06;
+  s.flap_width_m = 0.035;
+  synth::WriteFlapDepthDataset(s, tmp.path() / "narrow");
+  const dataset::Dataset data = dataset::Dataset::Open(tmp.path() / "narrow");
+  const FlapRun run = RunFlap(data, SynthOptions());
+  const dataset::Truth truth = dataset::ReadTruth(data.truth_path());
+  int one_part = 0;
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    const double angle = truth.frames[i].hinge->angle_rad / kDeg;
+    if (run.frames[i].parts != 1 || angle < 5 || angle > 25) continue;
+    ++one_part;
+    // 2.5 degrees: seeds 35 and 36 measured at most 1.5 on these frames.
+    EXPECT_NEAR(run.frames[i].theta_causal_rad / kDeg, angle, 2.5) << run.frames[i].frame_id;
+  }
+  EXPECT_GE(one_part, 4);  // the case is really exercised
+  ASSERT_TRUE(run.grasps[0].usable) << run.grasps[0].reason;
+}
+
 TEST(Flap, AFlapThatNeverMovesIsUnusableWithTheReason) {
   TempDir tmp;
   const fs::path d = MakeSweep(tmp.path() / "still", 32, 8, 3.0);

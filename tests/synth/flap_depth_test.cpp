@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "common/test_util.h"
@@ -91,6 +92,51 @@ TEST(SynthFlapDepth, HingeTruthEdgeOnPhaseAndDepthThroughTheLoader) {
   dataset::ValidateOptions validate;
   validate.progress = false;
   EXPECT_TRUE(dataset::ValidateDataset(out, validate).ok());
+}
+
+TEST(SynthFlapDepth, ClutterKeepsClearOfTheSweepingFlap) {
+  // Fresh seed 7801's first sweep (scripts/eval_flap.sh's geometry for it) once placed a hammer
+  // that the flap swept through. Clutter is now redrawn until it keeps 2 cm from the handle, the
+  // hand and the flap (with the finger) at every angle: in the depth, no clutter object's point
+  // comes within 1.2 cm of a flap point (2 cm less the depth noise and the boxes' rounding).
+  TempDir tmp;
+  FlapDepthOptions options;
+  options.seed = 7801;
+  options.count = 1;
+  options.frames = 12;
+  options.flap_length_m = 0.072;
+  options.flap_width_m = 0.075;
+  options.handle_length_m = 0.156;
+  options.angle_end_deg = 124;
+  const fs::path out = tmp.path() / "clear";
+  WriteFlapDepthDataset(options, out);
+  const dataset::Dataset data = dataset::Dataset::Open(out);
+  int clutter_points = 0;
+  double closest = 1e9;
+  for (const dataset::Frame& f : data.frames()) {
+    const dataset::OrganizedCloud cloud = dataset::LoadCloud(data, f);
+    const cv::Mat labels =
+        cv::imread((out / "truth" / "labels" / (f.id + ".png")).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(labels.type(), CV_16UC1);
+    std::vector<Eigen::Vector3f> flap, clutter;
+    for (int y = 0; y < labels.rows; ++y) {
+      for (int x = 0; x < labels.cols; ++x) {
+        const Eigen::Vector3f& p =
+            cloud.points_in_camera[static_cast<std::size_t>(y) * cloud.width + x];
+        if (!p.allFinite()) continue;
+        const std::uint16_t l = labels.at<std::uint16_t>(y, x);
+        if (l == kLabelTip) flap.push_back(p);
+        if (l > kLabelClutter) clutter.push_back(p);  // the objects (the table is kLabelClutter)
+      }
+    }
+    clutter_points += static_cast<int>(clutter.size());
+    for (std::size_t i = 0; i < flap.size(); i += 7) {
+      for (const Eigen::Vector3f& c : clutter)
+        closest = std::min(closest, static_cast<double>((c - flap[i]).norm()));
+    }
+  }
+  EXPECT_GT(clutter_points, 0);  // the scene has clutter in view
+  EXPECT_GT(closest, 0.012);
 }
 
 TEST(SynthFlapDepth, DepthNoiseHasTheModelledSpreadAndDropsGrazingSurfaces) {

@@ -171,6 +171,10 @@ std::string FlapOptions::Problem() const {
     return "--process-sigma-deg-per-s, --gate-sigma: must be > 0";
   if (!(min_turn_deg > 0)) return "--min-turn-deg: must be > 0";
   if (!(contact_patch_m >= 0)) return "--contact-patch-m: must be >= 0";
+  if (!(patch_max_view_deg > 0 && patch_max_view_deg <= 90))
+    return "--patch-max-view-deg: must be in (0, 90]";
+  if (!(patch_min_deg >= 0) || !(patch_face_deg >= 0))
+    return "--patch-min-deg, --patch-face-deg: must be >= 0";
   return "";
 }
 
@@ -205,6 +209,10 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
   const std::vector<std::uint8_t> mask =
       ToolMask(cloud, frame.camera_from_hand, frame.contact_in_camera, frame.effector_in_camera,
                options.crop);
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    if (mask[i] && cloud.points_in_camera[i].allFinite())
+      out.tool_xyz.push_back(cloud.points_in_camera[i]);
+  }
   const auto t2 = std::chrono::steady_clock::now();
   out.crop_ms = Ms(t1, t2);
   out.tool_points = static_cast<int>(std::count(mask.begin(), mask.end(), std::uint8_t{1}));
@@ -240,10 +248,33 @@ Perception PerceiveFrame(const dataset::Dataset& dataset, const dataset::Frame& 
 
 namespace {
 
+// The plane of the tool's points within contact_patch_m of the frame's contact, hand frame; none
+// without a contact, with too few points, or with contact_patch_m = 0.
+std::optional<Plane> ContactPatch(const Perception& p, const dataset::Frame& f,
+                                  const FlapOptions& options) {
+  if (!f.contact_in_camera || options.contact_patch_m <= 0) return std::nullopt;
+  std::vector<Eigen::Vector3f> patch;
+  const Eigen::Vector3f c = f.contact_in_camera->cast<float>();
+  const float r2 = static_cast<float>(options.contact_patch_m * options.contact_patch_m);
+  for (const Eigen::Vector3f& q : p.tool_xyz) {
+    if ((q - c).squaredNorm() < r2) patch.push_back(q);
+  }
+  if (static_cast<int>(patch.size()) < options.clusters.min_points) return std::nullopt;
+  const std::optional<Plane> fp = FitPlane(patch);
+  // Not at grazing views: near edge-on the patch mixes the flap's sliver with whatever lies
+  // around the contact, and a biased angle accepted there is carried through the hidden phase.
+  if (!fp || std::abs(fp->normal.dot(fp->centroid.normalized())) <
+                 std::cos(options.patch_max_view_deg * kDeg))
+    return std::nullopt;
+  return TransformPlane(f.camera_from_hand.Inverse(), *fp);
+}
+
 struct GraspState {
   bool have_handle = false;
   Eigen::Vector3d apart_sum = Eigen::Vector3d::Zero();  // handles seen apart from the flap
   int apart_inliers = 0, initial_inliers = 0;
+  bool reference_from_patch = false;  // the reference is the flap's face at rest (final)
+  Plane reference_plane;              // that patch's plane, hand frame
   Eigen::Vector3d handle_normal = Eigen::Vector3d::Zero();  // hand frame, weighted sum
   std::vector<Plane> handle_planes, flap_planes;            // hand frame
   bool sign_fixed = false;
@@ -406,6 +437,9 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
     auto solve_axis = [&](const Eigen::Vector3d& near, const Eigen::Vector3d& nh) {
       if (st.flap_planes.size() < 2) return;
       std::vector<Plane> fw = st.flap_planes, hw = st.handle_planes;
+      // The reference from the flap's face at rest is the arc's one precise end: the strips of
+      // handle (narrow, with the hand's and the step's edges) only blur it.
+      if (st.reference_from_patch) hw = {st.reference_plane};
       if (options.axis_window > 0) {
         if (static_cast<int>(fw.size()) > options.axis_window)
           fw.erase(fw.begin(), fw.end() - options.axis_window);
@@ -439,8 +473,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         if (!outward) continue;
         for (const double side : {1.0, -1.0}) {
           const std::vector<Eigen::Vector3f> pts =
-              BeyondHinge(seen[hi].part_xyz, h_from_c, axis.direction, axis.point, side * *outward,
-                          options.refine_margin_m);
+              BeyondHinge(side > 0 ? seen[hi].tool_xyz : seen[hi].part_xyz, h_from_c,
+                          axis.direction, axis.point, side * *outward, options.refine_margin_m);
           if (static_cast<int>(pts.size()) < options.clusters.min_points) continue;
           const std::optional<Plane> fit = FitPlane(pts);
           if (!fit) continue;
@@ -513,6 +547,18 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
         st.handle_normal = parts_h[*hi].normal * parts_h[*hi].inliers;
         st.initial_inliers = parts_h[*hi].inliers;
         st.have_handle = true;
+        // Better still, the flap's own face at rest: the patch around the contact holds only the
+        // flap (a plane over handle and flap is tilted by the step between their faces, and the
+        // strips of handle seen later are narrow), so it stays the reference.
+        if (options.patch_reference && contact && touched(*hi)) {
+          if (const std::optional<Plane> ph = ContactPatch(p, f, options)) {
+            if (LineAngle(ph->normal, parts_h[*hi].normal) < options.split_deg * kDeg) {
+              st.handle_normal = ph->normal.dot(parts_h[*hi].normal) < 0 ? -ph->normal : ph->normal;
+              st.reference_from_patch = true;
+              st.reference_plane = *ph;
+            }
+          }
+        }
       }
       const double split = options.split_deg * kDeg;
       for (std::size_t k = 0; k < parts_h.size(); ++k) {
@@ -523,20 +569,31 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
       }
       if (handle && !flap && contact && options.contact_patch_m > 0) {
         // No separate flap part: the normals' split has not emerged (small angles, noisy normals on
-        // a narrow flap). The flap is the surface the finger touches: the plane of the part's
-        // points within contact_patch_m of the contact, the flap when it is tilted from the handle.
-        std::vector<Eigen::Vector3f> patch;
-        const Eigen::Vector3f c = f.contact_in_camera->cast<float>();
-        const float r2 = static_cast<float>(options.contact_patch_m * options.contact_patch_m);
-        for (const Eigen::Vector3f& q : p.part_xyz) {
-          if ((q - c).squaredNorm() < r2) patch.push_back(q);
-        }
-        if (static_cast<int>(patch.size()) >= options.clusters.min_points) {
-          if (const std::optional<Plane> fp = FitPlane(patch)) {
-            const Plane ph = TransformPlane(hand_from_camera, *fp);
-            if (LineAngle(ph.normal, st.handle_normal) > options.patch_min_deg * kDeg) {
-              flap = ph;
-              from_patch = true;  // `handle` is still the part over both
+        // a narrow flap). The flap is the surface the finger touches: the plane of the tool's
+        // points within contact_patch_m of the contact, when it is tilted from the reference.
+        if (const std::optional<Plane> ph = ContactPatch(p, f, options)) {
+          if (LineAngle(ph->normal, st.handle_normal) > options.patch_min_deg * kDeg) {
+            flap = ph;
+            from_patch = true;  // `handle` is still the part over both
+            // Once the axis is known, the whole face beyond the hinge (every tool point there, as
+            // the flap's normals form no part) gives a wider, more precise plane than the patch.
+            if (axis.valid && options.refine_flap && options.patch_face_deg > 0) {
+              if (const std::optional<Eigen::Vector3d> outward = Outward(*contact, axis)) {
+                const std::vector<Eigen::Vector3f> face =
+                    BeyondHinge(p.tool_xyz, hand_from_camera, axis.direction, axis.point, *outward,
+                                options.refine_margin_m);
+                if (static_cast<int>(face.size()) >= options.clusters.min_points) {
+                  // Not at grazing views (as the patch): there the face's far points are few and
+                  // biased, and a wrong plane with many points misplaces the axis point.
+                  const std::optional<Plane> fp = FitPlane(face);
+                  if (fp && std::abs(fp->normal.dot(fp->centroid.normalized())) >=
+                                std::cos(options.patch_max_view_deg * kDeg)) {
+                    const Plane wide = TransformPlane(hand_from_camera, *fp);
+                    if (LineAngle(wide.normal, ph->normal) < options.patch_face_deg * kDeg)
+                      flap = wide;
+                  }
+                }
+              }
             }
           }
         }
@@ -602,7 +659,8 @@ FlapRun RunFlap(const dataset::Dataset& dataset, const FlapOptions& options) {
             handle->normal.dot(st.handle_normal) < 0 ? -handle->normal : handle->normal;
         st.apart_sum += n * handle->inliers;
         st.apart_inliers += handle->inliers;
-        if (st.apart_inliers >= st.initial_inliers) st.handle_normal = st.apart_sum;
+        if (!st.reference_from_patch && st.apart_inliers >= st.initial_inliers)
+          st.handle_normal = st.apart_sum;
       }
       if (handle && !combined && !from_patch) {
         st.handle_planes.push_back(*handle);

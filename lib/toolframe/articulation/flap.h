@@ -43,6 +43,15 @@ struct FlapOptions {
   // contact (0: off), when it is tilted more than patch_min_deg from the handle.
   double contact_patch_m = 0.03;
   double patch_min_deg = 2.0;
+  // With the axis known, the patch's plane is replaced by the plane of all tool points beyond the
+  // hinge when the two agree within patch_face_deg (0: never).
+  double patch_face_deg = 5.0;
+  // The patch (and the face) only when seen within this of face-on: grazing planes are biased.
+  double patch_max_view_deg = 60.0;
+  // The angle's reference is the first frame's contact patch (the flap's face at rest, parallel
+  // to the handle) when there is one; else the first frame's touched part, refined by the handle
+  // planes seen apart from the flap.
+  bool patch_reference = true;
   // Once the axis is known, the flap's plane is refit to the parts' points lying more than
   // refine_margin_m beyond the hinge (a spatial split, pure where the normals' split is mixed).
   bool refine_flap = true;
@@ -77,6 +86,10 @@ struct Perception {
   std::vector<std::vector<int>> part_points;  // cloud indices per part
   std::vector<Eigen::Vector3f> part_xyz;  // the parts' points (camera frame), for the hinge split
   std::vector<std::size_t> part_begin;    // where each part's points start in part_xyz
+  // Every tool point (camera frame): the contact's patch and the flap's face beyond the hinge are
+  // fit to these, so a flap whose normals form no blob of their own (a narrow flap in the first
+  // degrees, where the histogram has one blob) is still measured.
+  std::vector<Eigen::Vector3f> tool_xyz;
   double crop_ms = 0, normals_ms = 0, histogram_ms = 0, planes_ms = 0, load_ms = 0;
 };
 

@@ -50,6 +50,10 @@ nlohmann::json Config(const FlapOptions& o, const std::string& self_mesh) {
           {"max_point_deg", o.clusters.max_point_deg},
           {"largest_region", o.largest_region},
           {"contact_patch_m", o.contact_patch_m},
+          {"patch_min_deg", o.patch_min_deg},
+          {"patch_face_deg", o.patch_face_deg},
+          {"patch_max_view_deg", o.patch_max_view_deg},
+          {"angle_reference", o.patch_reference ? "contact patch at rest" : "handle"},
           {"min_spread_deg", o.axis.min_spread_deg},
           {"face_offset_sigma_m", o.axis.face_offset_sigma_m},
           {"axis_window", o.axis_window},
@@ -106,6 +110,7 @@ struct FlapCommands::State {
   std::string overlays;
   bool causal = false;
   bool all_regions = false;
+  bool handle_reference = false;
   double process_sigma_deg = 0.15 / kDeg;
   // eval
   std::string records_file, tool_file, eval_out;
@@ -182,8 +187,18 @@ FlapCommands::FlapCommands(CLI::App& app, CLI::App& eval) : state_(std::make_uni
   c->add_option(
       "--contact-patch-m", o.contact_patch_m,
       "Before the normals split: the flap is the plane within this of the contact (0: off)");
+  c->add_option("--patch-face-deg", o.patch_face_deg,
+                "With the axis known, the patch becomes the face beyond the hinge when within this "
+                "(0: never)");
+  c->add_option("--patch-max-view-deg", o.patch_max_view_deg,
+                "The contact's patch is used only when seen within this of face-on");
+  c->add_option("--patch-min-deg", o.patch_min_deg,
+                "The contact's patch is the flap when tilted more than this from the reference");
   c->add_flag("--all-regions", s.all_regions,
               "A part keeps all its points, not only its largest connected region");
+  c->add_flag("--handle-reference", s.handle_reference,
+              "The angle's reference is the handle (first frame's part, then the handle seen "
+              "apart), not the first frame's contact patch");
   c->add_flag("--causal", s.causal, "theta_rad is the causal filter's (no offline smoothing pass)");
   c->add_option("--overlays", s.overlays, "Write a PNG per frame coloured by part there");
 
@@ -236,6 +251,7 @@ int FlapCommands::State::RunFlap(std::ostream& out, std::ostream& err) {
   o.overlays = overlays;
   o.smooth = !causal;
   o.largest_region = !all_regions;
+  o.patch_reference = !handle_reference;
   if (const std::string why = o.Problem(); !why.empty()) {
     err << "error: " << why << "\n";
     return kExitBadInput;

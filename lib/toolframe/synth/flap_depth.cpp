@@ -72,6 +72,48 @@ void WritePcd(const fs::path& path, const std::vector<float>& depth_m, int width
   WriteFileAtomic(path, data);
 }
 
+// An oriented box: its pose in the camera frame and its half extents.
+struct Box {
+  Rigid3 camera_from_box;
+  Eigen::Vector3d half;
+};
+
+// Points on a mesh's surface no more than `spacing` apart along each triangle's edges (vertices
+// alone would miss a long handle's middle), in the mesh's frame.
+std::vector<Eigen::Vector3d> SurfaceSamples(const TriangleMesh& mesh, double spacing) {
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const Eigen::Vector3d a = mesh.positions[mesh.indices[t]].cast<double>(),
+                          b = mesh.positions[mesh.indices[t + 1]].cast<double>(),
+                          c = mesh.positions[mesh.indices[t + 2]].cast<double>();
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const int n = std::max(1, static_cast<int>(std::ceil(longest / spacing)));
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j) {
+        out.push_back(a + (b - a) * (static_cast<double>(i) / n) +
+                      (c - a) * (static_cast<double>(j) / n));
+      }
+    }
+  }
+  return out;
+}
+
+// True when no sample, posed by camera_from_object, comes within `margin` of any box: a clutter
+// object placed there does not pass through the tool, the hand or the finger at any angle of the
+// sweep (the renderer does not test collisions; a flap sweeping through a hammer is no scene).
+bool ClearOf(const std::vector<Eigen::Vector3d>& samples, const Rigid3& camera_from_object,
+             const std::vector<Box>& boxes, double margin) {
+  for (const Box& b : boxes) {
+    const Rigid3 box_from_object = b.camera_from_box.Inverse() * camera_from_object;
+    for (const Eigen::Vector3d& q : samples) {
+      const Eigen::Vector3d p = box_from_object * q;
+      const Eigen::Vector3d outside = (p.cwiseAbs() - b.half).cwiseMax(0.0);
+      if (outside.norm() < margin) return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 void ApplyDepthNoise(int width, int height, double fx_px, double fy_px, double cx_px, double cy_px,
@@ -178,7 +220,11 @@ SynthSummary WriteFlapDepthDataset(const FlapDepthOptions& options, const fs::pa
   const int table = renderer.AddMesh(render::MakeBox({1.5, 1.0, 0.02}));
   std::vector<int> clutter;
   clutter.reserve(assets.clutter_meshes.size());
-  for (const TriangleMesh& m : assets.clutter_meshes) clutter.push_back(renderer.AddMesh(m));
+  std::vector<std::vector<Eigen::Vector3d>> clutter_samples;
+  for (const TriangleMesh& m : assets.clutter_meshes) {
+    clutter.push_back(renderer.AddMesh(m));
+    clutter_samples.push_back(SurfaceSamples(m, 0.01));
+  }
 
   std::vector<std::string> folders = {"depth", "color", "truth/labels"};
   if (options.write_pcd) folders.emplace_back("clouds");
@@ -217,17 +263,40 @@ SynthSummary WriteFlapDepthDataset(const FlapDepthOptions& options, const fs::pa
     wood.diffuse_rgb = {0.5f, 0.38f, 0.25f};
     wood.use_vertex_colors = false;
     scene.push_back({table, camera_from_table, wood, kLabelClutter});
+    // What the clutter must keep clear of over the whole sweep: the handle, the flap at every
+    // 5 degrees with the finger behind it, and the hand.
+    std::vector<Box> keep_clear = {
+        {camera_from_wiper * Rigid3(Eigen::Quaterniond::Identity(), {-0.5 * hl, 0, 0}),
+         {0.5 * hl, 0.5 * options.handle_width_m, 0.005}},
+        {camera_from_hand * Rigid3(Eigen::Quaterniond::Identity(), {0, 0, -0.0525}),
+         {0.05, 0.05, 0.1475}}};
+    const double a0 = std::min(options.angle_start_deg, options.angle_end_deg),
+                 a1 = std::max(options.angle_start_deg, options.angle_end_deg);
+    for (double a = a0;; a = std::min(a1, a + 5.0)) {
+      const Rigid3 camera_from_flap =
+          camera_from_wiper *
+          Rigid3(Aa(-a * kDeg, Eigen::Vector3d::UnitY()), Eigen::Vector3d::Zero());
+      keep_clear.push_back(
+          {camera_from_flap * Rigid3(Eigen::Quaterniond::Identity(), {0.5 * fl + 0.002, 0, -0.038}),
+           {0.5 * fl, 0.5 * options.flap_width_m, 0.042}});
+      if (a >= a1) break;
+    }
     for (int c = 0; c < random.Integer(1, 3); ++c) {
       Material m;
       m.diffuse_rgb = Eigen::Vector3f::Constant(static_cast<float>(random.Uniform(0.3, 0.8)));
       m.use_vertex_colors = false;
-      scene.push_back(
-          {clutter[static_cast<std::size_t>(
-               random.Integer(0, static_cast<int>(clutter.size()) - 1))],
-           Rigid3(Eigen::Quaterniond(random.Rotation()),
-                  Eigen::Vector3d(random.Uniform(-0.25, 0.25), random.Uniform(-0.2, 0.2),
-                                  distance + random.Uniform(0.1, 0.2))),
-           m, static_cast<std::uint16_t>(kLabelClutter + 1 + c)});
+      // Redrawn (up to 20 times, else left out) while it would pass through the tool.
+      for (int attempt = 0; attempt < 20; ++attempt) {
+        const std::size_t mesh =
+            static_cast<std::size_t>(random.Integer(0, static_cast<int>(clutter.size()) - 1));
+        const Rigid3 pose(Eigen::Quaterniond(random.Rotation()),
+                          Eigen::Vector3d(random.Uniform(-0.25, 0.25), random.Uniform(-0.2, 0.2),
+                                          distance + random.Uniform(0.1, 0.2)));
+        if (!ClearOf(clutter_samples[mesh], pose, keep_clear, 0.02)) continue;
+        scene.push_back(
+            {clutter[mesh], pose, m, static_cast<std::uint16_t>(kLabelClutter + 1 + c)});
+        break;
+      }
     }
     render::Lighting lighting;
     lighting.ambient_rgb = Eigen::Vector3f::Constant(static_cast<float>(random.Uniform(0.2, 0.35)));
