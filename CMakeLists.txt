@@ -14,6 +14,9 @@ option(TOOLFRAME_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(TOOLFRAME_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(TOOLFRAME_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
 option(TOOLFRAME_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# The control runtime alone (core, tool, control and their tests), with Eigen and nlohmann-json as
+# the only dependencies: what a robot controller embeds (docs/control.md).
+option(TOOLFRAME_CONTROL_ONLY "Build only the control runtime and its tests" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
@@ -37,7 +40,7 @@ if(TOOLFRAME_BUILD_TESTS OR TOOLFRAME_FUZZ)
 endif()
 
 add_subdirectory(lib)
-if(NOT TOOLFRAME_FUZZ)
+if(NOT TOOLFRAME_FUZZ AND NOT TOOLFRAME_CONTROL_ONLY)
   add_subdirectory(apps)
 endif()
 if(TOOLFRAME_BUILD_TESTS OR TOOLFRAME_FUZZ)

@@ -1,6 +1,12 @@
 # Every third-party dependency is found here, once. Modules link the imported targets.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
+if(TOOLFRAME_CONTROL_ONLY)
+  if(TOOLFRAME_BUILD_TESTS)
+    find_package(GTest REQUIRED)
+  endif()
+  return()
+endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d video videoio)
 # PCL for PCD reading (dataset/cloud.cpp) and normals (articulation/stages.cpp); its headers stay there.
 find_package(PCL 1.12 REQUIRED COMPONENTS common io features search kdtree)

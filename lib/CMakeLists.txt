@@ -1,7 +1,11 @@
 # Modules, low to high (docs/architecture.md). A module may use only modules listed before it.
 add_subdirectory(toolframe/core)
-add_subdirectory(toolframe/camera)
 add_subdirectory(toolframe/tool)
+add_subdirectory(toolframe/control)
+if(TOOLFRAME_CONTROL_ONLY)
+  return()
+endif()
+add_subdirectory(toolframe/camera)
 add_subdirectory(toolframe/dataset)
 add_subdirectory(toolframe/formats)
 add_subdirectory(toolframe/pivot)

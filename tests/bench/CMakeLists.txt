@@ -47,3 +47,6 @@ add_executable(toolframe_articulation_normals_compare articulation_normals_compa
 target_link_libraries(toolframe_articulation_normals_compare PRIVATE toolframe::articulation
   toolframe::dataset opencv_imgcodecs)
 toolframe_warnings(toolframe_articulation_normals_compare)
+
+add_executable(toolframe_control_bench control_bench.cpp)
+target_link_libraries(toolframe_control_bench PRIVATE toolframe::control benchmark::benchmark)
