@@ -16,7 +16,7 @@ PACKAGES=(
   # rendering (offscreen OpenGL through Mesa) and simulation
   libegl-dev libgl-dev libgles-dev libosmesa6-dev libmujoco-dev
   # control adapters (URDF kinematics)
-  libkdl-parser-dev liborocos-kdl-dev liburdfdom-dev
+  libkdl-parser-dev liborocos-kdl-dev liburdfdom-dev libtinyxml-dev
   # tests and benchmarks
   libbenchmark-dev libgmock-dev libgtest-dev
   # scripts: plots, schema checks
