@@ -30,6 +30,7 @@
                   <geom type="capsule" fromto="0 0 0 0 0 0.078" size="0.06" contype="0" conaffinity="0" rgba="0.9 0.5 0.1 1"/>
                   <body name="flange" pos="0 0 0.078" euler="0 0 0">
                     <site name="flange" pos="0 0 0"/>
+                    <!-- tool: toolframe sim inserts the held tool here -->
                   </body>
                 </body>
               </body>

@@ -74,6 +74,7 @@ def mjcf():
         origin_z, origin_roll = d, alpha
     out.append(f'{indent}<body name="flange" pos="0 0 {fmt(origin_z)}" euler="{fmt(origin_roll)} 0 0">')
     out.append(f'{indent}  <site name="flange" pos="0 0 0"/>')
+    out.append(f'{indent}  <!-- tool: toolframe sim inserts the held tool here -->')
     out.append(f'{indent}</body>')
     for _ in ROWS:
         indent = indent[:-2]

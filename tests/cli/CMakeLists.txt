@@ -55,3 +55,10 @@ $T eval flap --dataset $D --records '${flap_dir}/flap.jsonl' --tool '${flap_dir}
 $T tool validate '${flap_dir}/tool.json' && $T export --tool '${flap_dir}/tool.json' --format urdf")
 set_tests_properties(toolframe_e2e_flap PROPERTIES LABELS "e2e" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "type=\"revolute\"")
+
+# sim reach: the closed loop in MuJoCo meets its criteria (reached within 5 mm, clearance >= 3 cm,
+# inside the joint ranges: exit 0) and writes its report; a missing model is refused (exit 2).
+add_test(NAME toolframe_e2e_sim_reach
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim reach --out \"$1\" && test -s \"$1/report.json\" && test -s \"$1/trace-dynamic-guarded.csv\" && ! \"$0\" sim reach --out \"$1-bad\" --robots \"$1-none\" 2>/dev/null && test ! -e \"$1-bad\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_reach)
+set_tests_properties(toolframe_e2e_sim_reach PROPERTIES LABELS "e2e" TIMEOUT 120)

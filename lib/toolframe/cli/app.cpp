@@ -7,6 +7,7 @@
 #include "toolframe/cli/commands.h"
 #include "toolframe/cli/eval_command.h"
 #include "toolframe/cli/flap_command.h"
+#include "toolframe/cli/sim_command.h"
 #include "toolframe/cli/motion_tip_command.h"
 #include "toolframe/cli/pivot_command.h"
 #include "toolframe/cli/stereo_tip_command.h"
@@ -397,6 +398,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                           "A hit: within max(this, the tip's image radius)");
   eval_mt_cmd->add_flag("--json", eval_mt_options.json, "Print the report as JSON");
   FlapCommands flap_commands(app, *eval_cmd);
+  SimCommands sim_commands(app);
   eval_st_cmd->add_option("--tool", eval_options.tool_file, "The fused tool.json, per grasp");
   eval_st_cmd->add_option("--out", eval_options.out_dir, "Folder for eval.json");
   eval_st_cmd->add_flag("--json", eval_options.json, "Print the report as JSON");
@@ -590,6 +592,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     }
     if (eval_mt_cmd->parsed()) return RunEvalMotionTip(eval_mt_options, out, err);
     if (flap_commands.parsed()) return flap_commands.Run(out, err);
+    if (sim_commands.parsed()) return sim_commands.Run(out, err);
     if (eval_roc_cmd->parsed()) return RunEvalRoc(eval_options, out, err);
     if (pivot_cmd->parsed()) {
       if (pivot_options.poses_file.empty() == pivot_options.dataset_dir.empty()) {

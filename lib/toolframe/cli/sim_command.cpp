@@ -1,0 +1,145 @@
+#include "toolframe/cli/sim_command.h"
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "toolframe/cli/app.h"
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+#include "toolframe/sim/reach.h"
+
+namespace toolframe::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  std::string name;
+  sim::AvoidanceMode mode;
+  double beta_max;
+  bool guard;
+};
+
+nlohmann::ordered_json Metrics(const sim::ReachResult& r) {
+  return {{"final_tip_error_m", r.final_tip_error_m},
+          {"min_clearance_m", r.min_clearance_m},
+          {"min_joint_limit_margin_rad", r.min_limit_margin_rad},
+          {"time_to_reach_s",
+           r.time_to_reach_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(r.time_to_reach_s)},
+          {"tip_path_length_m", r.path_length_m},
+          {"max_tool_axis_error_deg", r.max_axis_error_deg}};
+}
+
+}  // namespace
+
+struct SimCommands::State {
+  CLI::App* reach = nullptr;
+  std::string out_dir, robots_dir;
+  double duration_s = 12.0;
+};
+
+SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
+  CLI::App* sim = app.add_subcommand(
+      "sim", "Closed-loop checks of the control runtime in MuJoCo (docs/sim.md)");
+  sim->require_subcommand(1);
+  State& s = *state_;
+  s.reach = sim->add_subcommand(
+      "reach",
+      "Tip to a target, tool axis vertical, joint limits, an obstacle: strict hierarchy vs the "
+      "relaxed scheme (paper 4 eqs. 2-10)");
+  s.reach->add_option("--out", s.out_dir, "Output folder (report.json, trace-<run>.csv)")
+      ->required();
+  s.reach->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
+  s.reach->add_option("--duration-s", s.duration_s, "Simulated time per run");
+}
+
+SimCommands::~SimCommands() = default;
+
+bool SimCommands::parsed() const { return state_->reach->parsed(); }
+
+int SimCommands::Run(std::ostream& out, std::ostream& err) {
+  const State& s = *state_;
+  if (!(s.duration_s > 0 && s.duration_s <= 600)) {
+    err << "error: --duration-s: must be in (0, 600]\n";
+    return kExitBadInput;
+  }
+  sim::ReachOptions base = sim::DefaultReach();
+  base.robots_dir = s.robots_dir;
+  base.duration_s = s.duration_s;
+  // Paper 4 Fig. 1's three schemes as printed (no guard), then the product's: dynamic beta with
+  // the clearance guard, the run the pass criteria apply to.
+  const std::vector<struct Run> runs = {
+      {"strict", sim::AvoidanceMode::kStrict, 0.0, false},
+      {"relaxed-beta-0.5", sim::AvoidanceMode::kRelaxedFixed, 0.5, false},
+      {"relaxed-beta-2", sim::AvoidanceMode::kRelaxedFixed, 2.0, false},
+      {"dynamic", sim::AvoidanceMode::kRelaxedDynamic, 8.0, false},
+      {"dynamic-guarded", sim::AvoidanceMode::kRelaxedDynamic, 8.0, true}};
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "reach";
+  report["setup"] = {
+      {"arm", "KUKA LWR 4+ (robots/kuka_lwr4.xml)"},
+      {"target_m", {base.target.x(), base.target.y(), base.target.z()}},
+      {"obstacle_centre_m",
+       {base.obstacle_centre.x(), base.obstacle_centre.y(), base.obstacle_centre.z()}},
+      {"obstacle_radius_m", base.obstacle_radius_m},
+      {"activation_distance_m", base.activation_m},
+      {"required_clearance_m", base.clearance_m},
+      {"duration_s", base.duration_s}};
+  nlohmann::ordered_json all = nlohmann::ordered_json::array();
+  bool pass = false;
+  try {
+    for (const struct Run& run : runs) {
+      sim::ReachOptions o = base;
+      o.mode = run.mode;
+      o.beta_max = run.beta_max;
+      o.guard = run.guard;
+      const sim::ReachResult r = sim::RunReach(o);
+      if (all.empty()) {
+        // The model loaded: only now is there anything to write.
+        std::error_code ec;
+        fs::create_directories(s.out_dir, ec);
+        if (ec) {
+          err << "error: " << s.out_dir << ": cannot create the folder: " << ec.message() << "\n";
+          return kExitBadInput;
+        }
+      }
+      nlohmann::ordered_json j = {
+          {"run", run.name}, {"beta_max", run.beta_max}, {"guard", run.guard}};
+      j["metrics"] = Metrics(r);
+      all.push_back(j);
+      std::ostringstream csv;
+      csv << "time_s,tip_error_m,clearance_m,beta,joint_limit_margin_rad,tool_axis_error_deg,tip_x_"
+             "m,"
+             "tip_y_m,tip_z_m\n";
+      for (const sim::ReachSample& t : r.trace)
+        csv << t.time_s << "," << t.tip_error_m << "," << t.clearance_m << "," << t.beta << ","
+            << t.limit_margin_rad << "," << t.axis_error_deg << "," << t.tip.x() << "," << t.tip.y()
+            << "," << t.tip.z() << "\n";
+      WriteFileAtomic(fs::path(s.out_dir) / ("trace-" + run.name + ".csv"), csv.str());
+      out << "sim reach " << run.name << ": final tip error " << r.final_tip_error_m * 1000
+          << " mm, min clearance " << r.min_clearance_m * 1000 << " mm, joint-limit margin "
+          << r.min_limit_margin_rad * 180 / 3.14159265358979 << " deg\n";
+      if (run.guard) {
+        report["metrics"] = Metrics(r);
+        pass = r.final_tip_error_m < 0.005 && r.min_clearance_m >= base.clearance_m &&
+               r.min_limit_margin_rad > 0;
+      }
+    }
+  } catch (const InputError& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  report["runs"] = all;
+  report["pass"] = pass;
+  WriteFileAtomic(fs::path(s.out_dir) / "report.json", report.dump(2) + "\n");
+  out << "wrote " << (fs::path(s.out_dir) / "report.json").string()
+      << " (dynamic-guarded: " << (pass ? "reached, clear, within limits" : "FAILED a criterion")
+      << ")\n";
+  return pass ? kExitOk : kExitFailed;
+}
+
+}  // namespace toolframe::cli

@@ -1,0 +1,169 @@
+#include "toolframe/sim/reach.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "toolframe/control/prioritized.h"
+#include "toolframe/control/tasks.h"
+#include "toolframe/control/tool_chain.h"
+#include "toolframe/core/error.h"
+#include "toolframe/sim/scene.h"
+
+namespace toolframe::sim {
+namespace {
+
+using control::Capsule;
+using control::Pose;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The arm's bodies that can meet the obstacle: the upper arm (link 2: shoulder to elbow), the
+// forearm (link 4: elbow to wrist), the wrist and tool (link 6: wrist to the tip), with the
+// link (0-based) that carries each.
+struct Body {
+  Capsule capsule;
+  int link;
+};
+std::vector<Body> Bodies(const control::ArmModel& arm, const Eigen::VectorXd& q,
+                         const Pose& palm_from_tip) {
+  const std::vector<Pose> l = arm.BaseFromLinks(q);
+  const Pose palm = arm.BaseFromPalm(q);
+  return {{{l[1].translation, l[3].translation, 0.06}, 2},
+          {{l[3].translation, l[5].translation, 0.06}, 4},
+          {{l[5].translation, palm.translation, 0.05}, 6},
+          {{palm.translation, (palm * palm_from_tip).translation, 0.015}, 6}};
+}
+
+}  // namespace
+
+ReachOptions DefaultReach() {
+  ReachOptions o;
+  o.q0.resize(7);
+  o.q0 << -0.6, 0.5, 0.0, -1.5, 0.0, 1.14, 0.0;
+  o.true_palm_from_tip.translation = Eigen::Vector3d(0, 0, 0.15);
+  o.known_palm_from_tip = o.true_palm_from_tip;
+  const control::SerialArm arm = control::KukaLwr4();
+  const Eigen::Vector3d start = (arm.BaseFromPalm(o.q0) * o.true_palm_from_tip).translation;
+  // 43 cm across, the wrist within reach with the tool vertical all the way.
+  o.target = start + Eigen::Vector3d(0.25, 0.35, 0.0);
+  // Beside the straight line's middle, on the side away from the base: the tool's capsule would
+  // pass 5 mm from its surface.
+  const Eigen::Vector3d along = (o.target - start).normalized();
+  Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(along);
+  const Eigen::Vector3d middle = 0.5 * (start + o.target);
+  if (side.dot(Eigen::Vector3d(middle.x(), middle.y(), 0)) < 0) side = -side;
+  o.obstacle_centre = middle + 0.07 * side;
+  return o;
+}
+
+ReachResult RunReach(const ReachOptions& o) {
+  if (o.q0.size() != 7) throw std::invalid_argument("sim reach: q0 must have 7 entries");
+  SceneSpec spec;
+  spec.robots_dir = o.robots_dir;
+  spec.palm_from_tip = o.true_palm_from_tip;
+  spec.obstacle_centre = o.obstacle_centre;
+  spec.obstacle_radius_m = o.obstacle_radius_m;
+  spec.target = o.target;
+  Scene scene(spec);
+  mjModel* m = scene.model();
+  mjData* d = scene.data();
+  for (int i = 0; i < 7; ++i) d->qpos[i] = o.q0[i];
+  mj_forward(m, d);
+
+  const control::SerialArm arm = control::KukaLwr4();
+  const control::ToolChain chain(arm, o.known_palm_from_tip);
+  const control::JointLimits& lim = arm.limits();
+  const double dt = m->opt.timestep;
+  const int steps = static_cast<int>(std::lround(o.duration_s / dt));
+  const int control_every = std::max(1, static_cast<int>(std::lround(0.002 / dt)));
+  const double kp = 400, kd = 40;       // joint PD on the integrated command, Nm/rad, Nm s/rad
+  const double margin = 5 * kPi / 180;  // the command stays this far inside every range
+  Eigen::VectorXd q_des = o.q0, q_dot = Eigen::VectorXd::Zero(7);
+  ReachResult r;
+  r.min_clearance_m = 1e9;
+  r.min_limit_margin_rad = 1e9;
+  double beta = 0;
+  Eigen::Vector3d last_tip = (arm.BaseFromPalm(o.q0) * o.true_palm_from_tip).translation;
+  for (int step = 0; step <= steps; ++step) {
+    Eigen::VectorXd q(7), qv(7);
+    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    if (step % control_every == 0) {
+      control::Task tip = control::TipPositionTask(chain, q, o.target, o.tip_gain, o.max_tip_speed);
+      const control::Task axis = control::AxisAlignmentTask(chain, q, Eigen::Vector3d::UnitZ(),
+                                                            Eigen::Vector3d(0, 0, -1), o.axis_gain);
+      // Eq. (7) summed over the arm's bodies against the obstacle (J_p2 = 0: it is fixed).
+      Eigen::VectorXd grad_ca = Eigen::VectorXd::Zero(7);
+      const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
+      std::vector<control::Task> guards;
+      for (const Body& b : Bodies(arm, q, o.known_palm_from_tip)) {
+        const control::ClosestPair pair = control::Closest(b.capsule, obstacle);
+        const Eigen::MatrixXd j1 = arm.PointJacobian(q, b.link, pair.p1).topRows<3>();
+        grad_ca += control::CollisionGradient(pair, j1, Eigen::MatrixXd::Zero(3, 7), o.activation_m,
+                                              o.eta);
+        const Eigen::Vector3d u = pair.p1 - pair.p2;
+        if (o.guard && pair.distance < o.guard_m && u.norm() > 1e-9) {
+          guards.push_back(
+              {"guard", (u.normalized().transpose() * j1).eval(),
+               Eigen::VectorXd::Constant(1, o.guard_gain * (o.guard_m - pair.distance))});
+        }
+      }
+      const Eigen::VectorXd grad_q = 0.2 * control::JointLimitGradient(q, lim, 4);
+      beta = 0;
+      if (o.mode != AvoidanceMode::kStrict) {
+        // Eq. (8)-(10) on the tip task: x_dot - beta J grad H_ca, beta at most beta_max and,
+        // when dynamic, small enough that the goal motion dominates by epsilon.
+        const Eigen::VectorXd x_ca = tip.jacobian * grad_ca;
+        beta = o.beta_max;
+        if (o.mode == AvoidanceMode::kRelaxedDynamic && x_ca.norm() > 0)
+          beta = std::clamp((tip.velocity.norm() - o.epsilon) / x_ca.norm(), 0.0, o.beta_max);
+        tip.velocity -= beta * x_ca;
+      }
+      const control::Task gradient{"avoidance", Eigen::MatrixXd::Identity(7, 7),
+                                   -(grad_ca + grad_q)};
+      std::vector<control::Task> stack = guards;
+      stack.insert(stack.end(), {tip, axis, gradient});
+      q_dot = control::SolvePrioritized(stack, 7).q_dot;
+      control::ClampJointVelocity(&q_dot, lim.velocity);
+      // The hard stop: no command past a range's end less the margin.
+      for (int i = 0; i < 7; ++i) {
+        const double next = q_des[i] + q_dot[i] * dt * control_every;
+        if ((next > lim.upper[i] - margin && q_dot[i] > 0) ||
+            (next < lim.lower[i] + margin && q_dot[i] < 0))
+          q_dot[i] = 0;
+      }
+    }
+    q_des += q_dot * dt;
+    for (int i = 0; i < 7; ++i) {
+      // Gravity (and Coriolis) compensation from the plant's bias forces, plus the PD.
+      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    }
+    // The measured outcome, with the TRUE tool.
+    const Eigen::Vector3d tip_true = (arm.BaseFromPalm(q) * o.true_palm_from_tip).translation;
+    double clearance = 1e9;
+    const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
+    for (const Body& b : Bodies(arm, q, o.true_palm_from_tip))
+      clearance = std::min(clearance, control::Closest(b.capsule, obstacle).distance);
+    double limit_margin = 1e9;
+    for (int i = 0; i < 7; ++i)
+      limit_margin = std::min({limit_margin, q[i] - lim.lower[i], lim.upper[i] - q[i]});
+    const double error = (tip_true - o.target).norm();
+    r.min_clearance_m = std::min(r.min_clearance_m, clearance);
+    r.min_limit_margin_rad = std::min(r.min_limit_margin_rad, limit_margin);
+    r.path_length_m += (tip_true - last_tip).norm();
+    last_tip = tip_true;
+    if (r.time_to_reach_s < 0 && error < 0.005) r.time_to_reach_s = step * dt;
+    const Eigen::Vector3d z = arm.BaseFromPalm(q).rotation * o.true_palm_from_tip.rotation.col(2);
+    const double axis_error = std::acos(std::clamp(-z.z(), -1.0, 1.0)) * 180 / kPi;
+    if (step * dt >= 1.0) r.max_axis_error_deg = std::max(r.max_axis_error_deg, axis_error);
+    if (step % 10 == 0)
+      r.trace.push_back({step * dt, error, clearance, beta, limit_margin, axis_error, tip_true});
+    r.final_tip_error_m = error;
+    if (step < steps) mj_step(m, d);
+  }
+  return r;
+}
+
+}  // namespace toolframe::sim

@@ -1,0 +1,79 @@
+#include "toolframe/sim/scene.h"
+
+#include <mujoco/mujoco.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "toolframe/core/atomic_file.h"
+#include "toolframe/core/error.h"
+
+namespace toolframe::sim {
+namespace {
+
+std::string Num(double x) {
+  std::ostringstream s;
+  s.precision(12);
+  s << x;
+  return s.str();
+}
+
+std::string Vec(const Eigen::Vector3d& v) {
+  return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z());
+}
+
+}  // namespace
+
+std::filesystem::path DefaultRobotsDir() {
+  return std::filesystem::path(TOOLFRAME_SOURCE_DIR) / "robots";
+}
+
+Scene::Scene(const SceneSpec& spec) {
+  const std::filesystem::path dir = spec.robots_dir.empty() ? DefaultRobotsDir() : spec.robots_dir;
+  const std::filesystem::path file = dir / "kuka_lwr4.xml";
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string(), "", "cannot be read");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string xml = buffer.str();
+  const std::string marker = "<!-- tool: toolframe sim inserts the held tool here -->";
+  const std::size_t at = xml.find(marker);
+  if (at == std::string::npos)
+    throw InputError(file.string(), "", "no tool marker (\"" + marker + "\") in the flange body");
+  const Eigen::Vector3d tip = spec.palm_from_tip.translation;
+  const Eigen::Matrix3d& r = spec.palm_from_tip.rotation;
+  std::string tool = "<body name=\"tool\"><inertial pos=\"" + Vec(0.5 * tip) + "\" mass=\"" +
+                     Num(spec.tool_mass_kg) + "\" diaginertia=\"0.001 0.001 0.001\"/>" +
+                     "<geom type=\"capsule\" fromto=\"0 0 0 " + Vec(tip) +
+                     "\" size=\"0.015\" contype=\"0\" conaffinity=\"0\" rgba=\"0.3 0.3 0.35 1\"/>" +
+                     "<site name=\"tip\" pos=\"" + Vec(tip) + "\" xyaxes=\"" + Vec(r.col(0)) + " " +
+                     Vec(r.col(1)) + "\"/></body>";
+  xml.replace(at, marker.size(), tool);
+  std::string world =
+      "<site name=\"target\" pos=\"" + Vec(spec.target) + "\" size=\"0.01\" rgba=\"0 0.8 0 1\"/>";
+  if (spec.obstacle_radius_m > 0)
+    world += "<geom name=\"obstacle\" type=\"sphere\" pos=\"" + Vec(spec.obstacle_centre) +
+             "\" size=\"" + Num(spec.obstacle_radius_m) +
+             "\" contype=\"0\" conaffinity=\"0\" rgba=\"0.8 0.1 0.1 1\"/>";
+  const std::size_t end = xml.find("</worldbody>");
+  if (end == std::string::npos) throw InputError(file.string(), "", "no </worldbody>");
+  xml.insert(end, world);
+  // MuJoCo 2.2 loads models from files: the scene goes through a temporary file.
+  const std::filesystem::path temp = std::filesystem::temp_directory_path() /
+                                     ("toolframe-scene-" + std::to_string(::getpid()) + ".xml");
+  WriteFileAtomic(temp, xml);
+  char error[1000] = "";
+  model_ = mj_loadXML(temp.string().c_str(), nullptr, error, sizeof(error));
+  std::filesystem::remove(temp);
+  if (!model_) throw InputError(file.string(), "", std::string("MuJoCo: ") + error);
+  data_ = mj_makeData(model_);
+}
+
+Scene::~Scene() {
+  if (data_) mj_deleteData(data_);
+  if (model_) mj_deleteModel(model_);
+}
+
+}  // namespace toolframe::sim
