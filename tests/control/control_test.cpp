@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "control/random_q.h"
 #include "toolframe/control/arm.h"
 #include "toolframe/control/prioritized.h"
 #include "toolframe/control/tasks.h"
@@ -22,13 +23,7 @@ constexpr double kPi = 3.14159265358979323846;
 // analytic and numerical Jacobians agree to 1e-7 (a wrong column is off by O(0.1)).
 constexpr double kJacobianTolerance = 1e-7;
 
-Eigen::VectorXd RandomQ(const ArmModel& arm, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Eigen::VectorXd q(arm.dof());
-  for (int i = 0; i < arm.dof(); ++i)
-    q[i] = arm.limits().lower[i] + u(rng) * (arm.limits().upper[i] - arm.limits().lower[i]);
-  return q;
-}
+using testing::RandomQ;
 
 // The 6 x n numerical Jacobian of a pose function: linear rows from the origin's motion, angular
 // rows from log(R(q + h) R(q - h)^T) / 2h.

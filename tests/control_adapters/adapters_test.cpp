@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 
+#include "control/random_q.h"
 #include "toolframe/control/arm.h"
 #include "toolframe/control_kdl/kdl_arm.h"
 #include "toolframe/core/error.h"
@@ -21,13 +22,7 @@ const std::filesystem::path kRobots = std::filesystem::path(TOOLFRAME_SOURCE_DIR
 // and 1e-8 rad over the 1.2 m arm, Jacobians to 1e-8.
 constexpr double kTolerance = 1e-8;
 
-Eigen::VectorXd RandomQ(const ArmModel& arm, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Eigen::VectorXd q(arm.dof());
-  for (int i = 0; i < arm.dof(); ++i)
-    q[i] = arm.limits().lower[i] + u(rng) * (arm.limits().upper[i] - arm.limits().lower[i]);
-  return q;
-}
+using testing::RandomQ;
 
 TEST(KdlArm, TheShippedUrdfIsTheLwr4) {
   const KdlArm kdl(kRobots / "kuka_lwr4.urdf", "base", "flange");
