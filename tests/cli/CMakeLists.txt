@@ -62,3 +62,9 @@ add_test(NAME toolframe_e2e_sim_reach
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim reach --out \"$1\" && test -s \"$1/report.json\" && test -s \"$1/trace-dynamic-guarded.csv\" && ! \"$0\" sim reach --out \"$1-bad\" --robots \"$1-none\" 2>/dev/null && test ! -e \"$1-bad\""
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_reach)
 set_tests_properties(toolframe_e2e_sim_reach PROPERTIES LABELS "e2e" TIMEOUT 120)
+
+# sim drill: the true tool frame places the tip within 3 mm (median, exit 0), the nominal one far off.
+add_test(NAME toolframe_e2e_sim_drill
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim drill --out \"$1\" --grasps 6 && test -s \"$1/grasps.csv\" && grep -q placement_error_median_m \"$1/report.json\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_drill)
+set_tests_properties(toolframe_e2e_sim_drill PROPERTIES LABELS "e2e" TIMEOUT 120)

@@ -1,6 +1,7 @@
 #include "toolframe/cli/sim_command.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -37,9 +38,90 @@ nlohmann::ordered_json Metrics(const sim::ReachResult& r) {
 
 struct SimCommands::State {
   CLI::App* reach = nullptr;
+  CLI::App* drill = nullptr;
   std::string out_dir, robots_dir;
   double duration_s = 12.0;
+  sim::DrillOptions drill_options;
+  int RunDrill(std::ostream& out, std::ostream& err) const;
 };
+
+namespace {
+
+nlohmann::ordered_json Summary(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * v.size())) - 1)];
+  };
+  return {
+      {"median", v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2])},
+      {"p95", at(0.95)},
+      {"max", v.back()}};
+}
+
+}  // namespace
+
+int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
+  std::vector<sim::DrillGrasp> grasps;
+  try {
+    grasps = sim::RunDrill(drill_options);
+  } catch (const InputError& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) {
+    err << "error: " << out_dir << ": cannot create the folder: " << ec.message() << "\n";
+    return kExitBadInput;
+  }
+  std::vector<double> nominal, truth, nominal_axis, true_axis;
+  nlohmann::ordered_json per = nlohmann::ordered_json::array();
+  std::ostringstream csv;
+  csv << "grasp,rotation_deg,nominal_error_m,true_error_m,nominal_axis_error_deg,true_axis_error_"
+         "deg\n";
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    const sim::DrillGrasp& g = grasps[i];
+    nominal.push_back(g.nominal_error_m);
+    truth.push_back(g.true_error_m);
+    nominal_axis.push_back(g.nominal_axis_error_deg);
+    true_axis.push_back(g.true_axis_error_deg);
+    csv << i << "," << g.rotation_deg << "," << g.nominal_error_m << "," << g.true_error_m << ","
+        << g.nominal_axis_error_deg << "," << g.true_axis_error_deg << "\n";
+  }
+  const nlohmann::ordered_json n = Summary(nominal), t = Summary(truth);
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "drill";
+  report["setup"] = {{"grasps", drill_options.grasps},
+                     {"seed", drill_options.seed},
+                     {"max_rotation_deg", drill_options.max_rotation_deg},
+                     {"bit_length_m", 0.20},
+                     {"pivot_from_palm_m", 0.06}};
+  report["metrics"] = {{"placement_error_median_m",
+                        {{"nominal", n["median"]}, {"estimated", nullptr}, {"true", t["median"]}}},
+                       {"placement_error_p95_m",
+                        {{"nominal", n["p95"]}, {"estimated", nullptr}, {"true", t["p95"]}}},
+                       {"placement_error_max_m",
+                        {{"nominal", n["max"]}, {"estimated", nullptr}, {"true", t["max"]}}},
+                       {"bit_axis_error_median_deg",
+                        {{"nominal", Summary(nominal_axis)["median"]},
+                         {"estimated", nullptr},
+                         {"true", Summary(true_axis)["median"]}}}};
+  report["estimated_missing"] =
+      "the stereo-tip tool frames from rendered views of each grasp are not wired in yet (issue 8)";
+  const bool pass = t["median"].get<double>() <= 0.003;
+  report["pass"] = pass;
+  WriteFileAtomic(fs::path(out_dir) / "grasps.csv", csv.str());
+  WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
+  out << "sim drill, " << grasps.size() << " grasps (+-" << drill_options.max_rotation_deg
+      << " deg): placement error median nominal " << n["median"].get<double>() * 1000
+      << " mm, true frame " << t["median"].get<double>() * 1000 << " mm\n";
+  out << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
+  return pass ? kExitOk : kExitFailed;
+}
 
 SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   CLI::App* sim = app.add_subcommand(
@@ -54,14 +136,25 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       ->required();
   s.reach->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
   s.reach->add_option("--duration-s", s.duration_s, "Simulated time per run");
+  s.drill = sim->add_subcommand(
+      "drill",
+      "Paper 1 sec. 4.2: the bit's tip to a target on a block over grasps rotated +-26 deg, "
+      "with the nominal and the true tool frame");
+  s.drill->add_option("--out", s.out_dir, "Output folder (report.json, grasps.csv)")->required();
+  s.drill->add_option("--robots", s.drill_options.robots_dir, "Folder with kuka_lwr4.xml");
+  s.drill->add_option("--grasps", s.drill_options.grasps, "Grasps drawn");
+  s.drill->add_option("--seed", s.drill_options.seed, "Random seed of the grasps");
+  s.drill->add_option("--max-rotation-deg", s.drill_options.max_rotation_deg,
+                      "Grasp rotation, uniform +-");
 }
 
 SimCommands::~SimCommands() = default;
 
-bool SimCommands::parsed() const { return state_->reach->parsed(); }
+bool SimCommands::parsed() const { return state_->reach->parsed() || state_->drill->parsed(); }
 
 int SimCommands::Run(std::ostream& out, std::ostream& err) {
   const State& s = *state_;
+  if (s.drill->parsed()) return s.RunDrill(out, err);
   if (!(s.duration_s > 0 && s.duration_s <= 600)) {
     err << "error: --duration-s: must be in (0, 600]\n";
     return kExitBadInput;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <stdexcept>
 
 #include "toolframe/control/prioritized.h"
@@ -98,7 +99,9 @@ ReachResult RunReach(const ReachOptions& o) {
       Eigen::VectorXd grad_ca = Eigen::VectorXd::Zero(7);
       const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
       std::vector<control::Task> guards;
-      for (const Body& b : Bodies(arm, q, o.known_palm_from_tip)) {
+      const std::vector<Body> bodies =
+          o.obstacle_radius_m > 0 ? Bodies(arm, q, o.known_palm_from_tip) : std::vector<Body>{};
+      for (const Body& b : bodies) {
         const control::ClosestPair pair = control::Closest(b.capsule, obstacle);
         const Eigen::MatrixXd j1 = arm.PointJacobian(q, b.link, pair.p1).topRows<3>();
         grad_ca += control::CollisionGradient(pair, j1, Eigen::MatrixXd::Zero(3, 7), o.activation_m,
@@ -144,8 +147,10 @@ ReachResult RunReach(const ReachOptions& o) {
     const Eigen::Vector3d tip_true = (arm.BaseFromPalm(q) * o.true_palm_from_tip).translation;
     double clearance = 1e9;
     const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
-    for (const Body& b : Bodies(arm, q, o.true_palm_from_tip))
-      clearance = std::min(clearance, control::Closest(b.capsule, obstacle).distance);
+    if (o.obstacle_radius_m > 0) {
+      for (const Body& b : Bodies(arm, q, o.true_palm_from_tip))
+        clearance = std::min(clearance, control::Closest(b.capsule, obstacle).distance);
+    }
     double limit_margin = 1e9;
     for (int i = 0; i < 7; ++i)
       limit_margin = std::min({limit_margin, q[i] - lim.lower[i], lim.upper[i] - q[i]});
@@ -164,6 +169,54 @@ ReachResult RunReach(const ReachOptions& o) {
     if (step < steps) mj_step(m, d);
   }
   return r;
+}
+
+}  // namespace toolframe::sim
+
+namespace toolframe::sim {
+
+std::vector<DrillGrasp> RunDrill(const DrillOptions& options) {
+  if (options.grasps < 1 || options.grasps > 1000)
+    throw std::invalid_argument("sim drill: --grasps must be in 1..1000");
+  ReachOptions base = DefaultReach();
+  base.robots_dir = options.robots_dir;
+  base.obstacle_radius_m = 0;
+  base.duration_s = options.duration_s;
+  // The nominal drill: the bit along the palm's z, its tip 20 cm out; held at the handle, 6 cm out.
+  Pose nominal;
+  nominal.translation = Eigen::Vector3d(0, 0, 0.20);
+  const Eigen::Vector3d pivot(0, 0, 0.06);
+  const control::SerialArm arm = control::KukaLwr4();
+  // The target on the block's top face (normal +z), within reach with the bit vertical.
+  const Eigen::Vector3d start = (arm.BaseFromPalm(base.q0) * nominal).translation;
+  base.target = start + Eigen::Vector3d(0.12, 0.15, -0.05);
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<DrillGrasp> out;
+  for (int g = 0; g < options.grasps; ++g) {
+    DrillGrasp r;
+    r.rotation_deg = u(rng) * options.max_rotation_deg;
+    const double heading = u(rng) * kPi;  // the rotation axis across the handle
+    const Eigen::Vector3d axis(std::cos(heading), std::sin(heading), 0);
+    Pose turn;  // about the axis through the pivot
+    turn.rotation = Eigen::AngleAxisd(r.rotation_deg * kPi / 180, axis).toRotationMatrix();
+    turn.translation = pivot - turn.rotation * pivot;
+    const Pose truth = turn * nominal;
+    for (const bool known_true : {false, true}) {
+      ReachOptions o = base;
+      o.true_palm_from_tip = truth;
+      o.known_palm_from_tip = known_true ? truth : nominal;
+      const ReachResult res = RunReach(o);
+      const Eigen::Vector3d tip = res.trace.back().tip;
+      const Eigen::Vector3d d = tip - o.target;
+      const double in_plane = Eigen::Vector2d(d.x(), d.y()).norm();
+      const double axis_error = res.trace.back().axis_error_deg;
+      (known_true ? r.true_error_m : r.nominal_error_m) = in_plane;
+      (known_true ? r.true_axis_error_deg : r.nominal_axis_error_deg) = axis_error;
+    }
+    out.push_back(r);
+  }
+  return out;
 }
 
 }  // namespace toolframe::sim

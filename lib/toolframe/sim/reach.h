@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -23,10 +24,10 @@ struct ReachOptions {
   Eigen::VectorXd q0;                 // start (7)
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // base frame
   Eigen::Vector3d obstacle_centre = Eigen::Vector3d::Zero();
-  double obstacle_radius_m = 0.05;
-  double activation_m = 0.10;  // d_B of eq. (6)
-  double clearance_m = 0.03;   // the distance the run must keep (its pass criterion)
-  double eta = 20;             // eq. (6)'s gain
+  double obstacle_radius_m = 0.05;  // 0: no obstacle
+  double activation_m = 0.10;       // d_B of eq. (6)
+  double clearance_m = 0.03;        // the distance the run must keep (its pass criterion)
+  double eta = 20;                  // eq. (6)'s gain
   // A hard guard above the paper's scheme: when a body comes within guard_m of the obstacle's
   // surface, its distance becomes the top-priority task (d_dot = guard_gain (guard_m - d)): the
   // relaxed scheme bends the path but does not bound the clearance (docs/sim.md).
@@ -59,5 +60,24 @@ ReachResult RunReach(const ReachOptions& options);
 
 // The scenario's default start, target and obstacle (docs/sim.md).
 ReachOptions DefaultReach();
+
+// `toolframe sim drill` (paper 1 sec. 4.2): per grasp, the drill held rotated in the hand by up to
+// +-max_rotation_deg about an axis across the handle; the controller brings the bit's tip to a
+// target on a block's top face with the bit along the face's normal, from a tool frame: the
+// nominal grasp (no estimate) or the true one. The error is where the true tip meets the face,
+// in the face's plane (the push goes along the controller's bit axis, the block's normal).
+struct DrillOptions {
+  std::filesystem::path robots_dir;
+  int grasps = 20;
+  std::uint64_t seed = 1;
+  double max_rotation_deg = 26;
+  double duration_s = 6.0;
+};
+struct DrillGrasp {
+  double rotation_deg = 0;
+  double nominal_error_m = 0, true_error_m = 0;                // in the block's plane
+  double nominal_axis_error_deg = 0, true_axis_error_deg = 0;  // the true bit to the normal
+};
+std::vector<DrillGrasp> RunDrill(const DrillOptions& options);
 
 }  // namespace toolframe::sim
