@@ -68,3 +68,10 @@ add_test(NAME toolframe_e2e_sim_drill
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim drill --out \"$1\" --grasps 6 && test -s \"$1/grasps.csv\" && grep -q placement_error_median_m \"$1/report.json\""
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_drill)
 set_tests_properties(toolframe_e2e_sim_drill PROPERTIES LABELS "e2e" TIMEOUT 120)
+
+# sim visual-servo: with the visual re-estimate the tip converges in the image despite the tool
+# file's 2 cm error (exit 0), and both runs' traces are written.
+add_test(NAME toolframe_e2e_sim_visual_servo
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim visual-servo --out \"$1\" && test -s \"$1/trace-visual.csv\" && test -s \"$1/trace-feed-forward.csv\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_visual_servo)
+set_tests_properties(toolframe_e2e_sim_visual_servo PROPERTIES LABELS "e2e" TIMEOUT 120)

@@ -10,6 +10,7 @@
 #include "control/random_q.h"
 #include "toolframe/control/arm.h"
 #include "toolframe/control/prioritized.h"
+#include "toolframe/control/springs.h"
 #include "toolframe/control/tasks.h"
 #include "toolframe/control/tool_chain.h"
 #include "toolframe/tool/tool_file.h"
@@ -337,6 +338,56 @@ TEST(Tasks, ImpedanceTorqueIsJTransposeF) {
   // f = (1, 0, -0.5): tau = J^T f = (0.5, -0.5).
   EXPECT_NEAR(tau[0], 0.5, 1e-12);
   EXPECT_NEAR(tau[1], -0.5, 1e-12);
+}
+
+}  // namespace
+}  // namespace toolframe::control
+
+namespace toolframe::control {
+namespace {
+
+TEST(Springs, TheReestimateIsTheRaysPointNearestTheEstimate) {
+  // A ray along x from (0, 0, 1): the estimate (0.3, 0.2, 1.1) re-estimates to (0.3, 0, 1) (exact).
+  const Eigen::Vector3d v = ReestimateOnRay({0.3, 0.2, 1.1}, {0, 0, 1}, {2, 0, 0});
+  EXPECT_LT((v - Eigen::Vector3d(0.3, 0, 1)).norm(), 1e-15);
+  // Behind the camera: the ray's origin.
+  EXPECT_LT((ReestimateOnRay({-1, 0, 1}, {0, 0, 1}, {1, 0, 0}) - Eigen::Vector3d(0, 0, 1)).norm(),
+            1e-15);
+  EXPECT_THROW(ReestimateOnRay({0, 0, 0}, {0, 0, 0}, {0, 0, 0}), std::invalid_argument);
+}
+
+TEST(Springs, WrenchIsForceAndMomentAndTheStepIsJTransposeWithWristGains) {
+  // A 1 N pull along y at (0.1, 0, 0): moment 0.1 N m about z (exact).
+  const Eigen::Matrix<double, 6, 1> w = SpringWrench({0.1, 0, 0}, {0, 1, 0});
+  EXPECT_NEAR(w[1], 1.0, 1e-15);
+  EXPECT_NEAR(w[5], 0.1, 1e-15);
+  EXPECT_NEAR(w.segment<2>(3).norm(), 0.0, 1e-15);
+  // In the base frame turned 90 degrees about z: force along -x, moment still about z.
+  const Eigen::Matrix3d rz =
+      Eigen::AngleAxisd(3.14159265358979323846 / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix<double, 6, 1> wb = ToBase(rz, w);
+  EXPECT_NEAR(wb[0], -1.0, 1e-15);
+  EXPECT_NEAR(wb[5], 0.1, 1e-15);
+  // Eqs. (7)-(8): the arm joints take the arm gains, the last three the wrist gains.
+  std::mt19937 rng(15);
+  const SerialArm arm = KukaLwr4();
+  const Eigen::VectorXd q = testing::RandomQ(arm, rng);
+  const Jacobian j = arm.PalmJacobian(q);
+  SpringGains g;
+  g.tip_arm = 2, g.hand_arm = 0, g.tip_wrist = 5, g.hand_wrist = 0;
+  const Eigen::VectorXd step = SpringStep(j, wb, Eigen::Matrix<double, 6, 1>::Zero(), g);
+  const Eigen::VectorXd jt = j.transpose() * wb;
+  EXPECT_LT((step.head(4) - 2 * jt.head(4)).norm(), 1e-12);
+  EXPECT_LT((step.tail(3) - 5 * jt.tail(3)).norm(), 1e-12);
+  // A small step along J^T f does not increase the spring's energy (the pull shrinks).
+  g.tip_wrist = 2;
+  const Pose p0 = arm.BaseFromPalm(q);
+  const Eigen::Vector3d target = p0.translation + Eigen::Vector3d(0.05, -0.02, 0.03);
+  const auto f = ToBase(Eigen::Matrix3d::Identity(),
+                        SpringWrench(Eigen::Vector3d::Zero(), target - p0.translation));
+  const Eigen::VectorXd dq = 1e-3 * SpringStep(j, f, Eigen::Matrix<double, 6, 1>::Zero(), g);
+  EXPECT_LT((arm.BaseFromPalm(q + dq).translation - target).norm(),
+            (p0.translation - target).norm());
 }
 
 }  // namespace

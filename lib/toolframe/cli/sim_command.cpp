@@ -11,6 +11,7 @@
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/sim/reach.h"
+#include "toolframe/sim/servo.h"
 
 namespace toolframe::cli {
 namespace {
@@ -39,6 +40,9 @@ nlohmann::ordered_json Metrics(const sim::ReachResult& r) {
 struct SimCommands::State {
   CLI::App* reach = nullptr;
   CLI::App* drill = nullptr;
+  CLI::App* servo = nullptr;
+  sim::ServoOptions servo_options;
+  int RunServo(std::ostream& out, std::ostream& err) const;
   std::string out_dir, robots_dir;
   double duration_s = 12.0;
   sim::DrillOptions drill_options;
@@ -146,15 +150,83 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   s.drill->add_option("--seed", s.drill_options.seed, "Random seed of the grasps");
   s.drill->add_option("--max-rotation-deg", s.drill_options.max_rotation_deg,
                       "Grasp rotation, uniform +-");
+  s.servo = sim->add_subcommand(
+      "visual-servo",
+      "Paper 2 sec. VI: virtual springs on the visually re-estimated tip and on the hand, with a "
+      "tool file 2 cm off");
+  s.servo->add_option("--out", s.out_dir, "Output folder (report.json, trace-<run>.csv)")
+      ->required();
+  s.servo->add_option("--robots", s.servo_options.robots_dir, "Folder with kuka_lwr4.xml");
+  s.servo->add_option("--tool-error-m", s.servo_options.tool_error_m,
+                      "The tool file's tip error (sideways)");
+  s.servo->add_option("--pixel-noise", s.servo_options.pixel_noise, "Detection noise, px");
+  s.servo->add_option("--seed", s.servo_options.seed, "Random seed of the detection noise");
+}
+
+int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
+  std::vector<std::pair<std::string, sim::ServoResult>> results;
+  try {
+    for (const bool visual : {true, false}) {
+      sim::ServoOptions o = servo_options;
+      o.visual = visual;
+      results.emplace_back(visual ? "visual" : "feed-forward", sim::RunServo(o));
+    }
+  } catch (const InputError& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) {
+    err << "error: " << out_dir << ": cannot create the folder: " << ec.message() << "\n";
+    return kExitBadInput;
+  }
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "visual-servo";
+  report["setup"] = {{"tool_error_m", servo_options.tool_error_m},
+                     {"pixel_noise_px", servo_options.pixel_noise},
+                     {"seed", servo_options.seed}};
+  for (const auto& [name, r] : results) {
+    nlohmann::ordered_json m = {{"final_image_error_px", r.final_image_error_px},
+                                {"final_error_m", r.final_error_m},
+                                {"final_lateral_error_m", r.final_lateral_error_m},
+                                {"final_depth_error_m", r.final_depth_error_m}};
+    runs.push_back({{"run", name}, {"metrics", m}});
+    if (name == "visual") report["metrics"] = m;
+    std::ostringstream csv;
+    csv << "time_s,image_error_px,error_m\n";
+    for (const sim::ServoSample& t : r.trace)
+      csv << t.time_s << "," << t.image_error_px << "," << t.error_m << "\n";
+    WriteFileAtomic(fs::path(out_dir) / ("trace-" + name + ".csv"), csv.str());
+    out << "sim visual-servo " << name << ": image error " << r.final_image_error_px << " px, 3D "
+        << r.final_error_m * 1000 << " mm (across the ray " << r.final_lateral_error_m * 1000
+        << ", along " << r.final_depth_error_m * 1000 << ")\n";
+  }
+  report["runs"] = runs;
+  // Converged in the image: within 3 px (twice the detection noise) and 3 mm across the ray.
+  const sim::ServoResult& v = results[0].second;
+  const bool pass = v.final_image_error_px < 3.0 && v.final_lateral_error_m < 0.003;
+  report["pass"] = pass;
+  WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
+  out << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
+  return pass ? kExitOk : kExitFailed;
 }
 
 SimCommands::~SimCommands() = default;
 
-bool SimCommands::parsed() const { return state_->reach->parsed() || state_->drill->parsed(); }
+bool SimCommands::parsed() const {
+  return state_->reach->parsed() || state_->drill->parsed() || state_->servo->parsed();
+}
 
 int SimCommands::Run(std::ostream& out, std::ostream& err) {
   const State& s = *state_;
   if (s.drill->parsed()) return s.RunDrill(out, err);
+  if (s.servo->parsed()) return s.RunServo(out, err);
   if (!(s.duration_s > 0 && s.duration_s <= 600)) {
     err << "error: --duration-s: must be in (0, 600]\n";
     return kExitBadInput;
