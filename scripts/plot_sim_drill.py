@@ -18,14 +18,18 @@ def main():
     rows = list(csv.DictReader(open(d / "grasps.csv")))
     rot = [float(r["rotation_deg"]) for r in rows]
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    ax.semilogy(rot, [1000 * float(r["nominal_error_m"]) for r in rows], "o", label="nominal grasp (no estimate)")
+    ax.semilogy(rot, [1000 * float(r["nominal_error_m"]) for r in rows], "o", label="nominal frame (no per-grasp estimate)")
+    est = [(float(r["rotation_deg"]), 1000 * float(r["estimated_error_m"]))
+           for r in rows if r.get("estimated_error_m")]
+    if est:
+        ax.semilogy([e[0] for e in est], [e[1] for e in est], "^", label="stereo-tip estimate")
     ax.semilogy(rot, [1000 * float(r["true_error_m"]) for r in rows], "s", label="true tool frame")
     ax.axhline(3, color="k", ls=":", label="target for the estimated frame (3 mm)")
-    ax.set_xlabel("grasp rotation in the hand (deg)")
+    ax.set_xlabel("grasp rotation from the nominal frame (deg)")
     ax.set_ylabel("placement error in the block's plane (mm)")
     ax.set_title(f"sim drill: {len(rows)} grasps")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center right")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"wrote {out}")

@@ -75,3 +75,10 @@ add_test(NAME toolframe_e2e_sim_visual_servo
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim visual-servo --out \"$1\" && test -s \"$1/trace-visual.csv\" && test -s \"$1/trace-feed-forward.csv\""
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_visual_servo)
 set_tests_properties(toolframe_e2e_sim_visual_servo PROPERTIES LABELS "e2e" TIMEOUT 120)
+
+# sim drill on the embedded stereo demo with stereo-tip's tool file: the estimate is placed within
+# 3 mm (median, exit 0).
+add_test(NAME toolframe_e2e_sim_drill_stereo_tip
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" stereo-tip --dataset \"$2\" --out \"$1/st\" >/dev/null && \"$0\" sim drill --out \"$1/sim\" --dataset \"$2\" --tools \"$1/st/tool.json\" && grep -q grasps_without_estimate \"$1/sim/report.json\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_drill_st ${PROJECT_SOURCE_DIR}/datasets/stereo-drill-demo)
+set_tests_properties(toolframe_e2e_sim_drill_stereo_tip PROPERTIES LABELS "e2e" TIMEOUT 120)

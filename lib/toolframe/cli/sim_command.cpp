@@ -1,17 +1,22 @@
 #include "toolframe/cli/sim_command.h"
 
 #include <CLI/CLI.hpp>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "toolframe/cli/app.h"
+#include "toolframe/control/tool_chain.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
+#include "toolframe/dataset/truth.h"
 #include "toolframe/sim/reach.h"
 #include "toolframe/sim/servo.h"
+#include "toolframe/tool/tool_file.h"
 
 namespace toolframe::cli {
 namespace {
@@ -46,6 +51,7 @@ struct SimCommands::State {
   std::string out_dir, robots_dir;
   double duration_s = 12.0;
   sim::DrillOptions drill_options;
+  std::string drill_dataset, drill_tools;
   int RunDrill(std::ostream& out, std::ostream& err) const;
 };
 
@@ -66,8 +72,45 @@ nlohmann::ordered_json Summary(std::vector<double> v) {
 
 int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
   std::vector<sim::DrillGrasp> grasps;
+  sim::DrillOptions options = drill_options;
   try {
-    grasps = sim::RunDrill(drill_options);
+    if (!drill_dataset.empty()) {
+      // The dataset's grasps: the plant holds each truth; the nominal frame is their chordal
+      // mean (one fixed frame for every grasp: what a controller has without a per-grasp
+      // estimate); the estimate is the tool file's tool of that grasp when usable.
+      const dataset::Truth truth = dataset::ReadTruth(fs::path(drill_dataset) / "truth.json");
+      std::map<std::string, control::Pose> estimates;
+      if (!drill_tools.empty()) {
+        for (const tool::ToolFrame& t : tool::ReadToolFile(drill_tools).tools) {
+          if (t.quality.usable && t.grasp)
+            estimates[*t.grasp] = control::ToPose(t.parent_from_child);
+        }
+      }
+      Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto& [id, t] : truth.grasps) {
+        sim::DrillGraspFrames g;
+        g.grasp = id;
+        g.truth = control::ToPose(t);
+        if (const auto e = estimates.find(id); e != estimates.end()) g.estimate = e->second;
+        options.given.push_back(g);
+        sum += g.truth.rotation;
+        mean += g.truth.translation;
+      }
+      if (options.given.empty())
+        throw InputError((fs::path(drill_dataset) / "truth.json").string(), "/grasps",
+                         "no grasp with a hand_from_tip");
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+      if (r.determinant() < 0) {
+        Eigen::Matrix3d u = svd.matrixU();
+        u.col(2) *= -1;
+        r = u * svd.matrixV().transpose();
+      }
+      options.nominal.rotation = r;
+      options.nominal.translation = mean / static_cast<double>(options.given.size());
+    }
+    grasps = sim::RunDrill(options);
   } catch (const InputError& e) {
     err << "error: " << e.what() << "\n";
     return kExitBadInput;
@@ -81,48 +124,78 @@ int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
     err << "error: " << out_dir << ": cannot create the folder: " << ec.message() << "\n";
     return kExitBadInput;
   }
-  std::vector<double> nominal, truth, nominal_axis, true_axis;
+  std::vector<double> nominal, truth, nominal_axis, true_axis, estimated, estimated_axis;
+  int without_estimate = 0;
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   std::ostringstream csv;
-  csv << "grasp,rotation_deg,nominal_error_m,true_error_m,nominal_axis_error_deg,true_axis_error_"
-         "deg\n";
+  csv << "grasp,rotation_deg,nominal_error_m,true_error_m,nominal_axis_error_deg,"
+         "true_axis_error_deg,estimated_error_m,estimated_axis_error_deg\n";
   for (std::size_t i = 0; i < grasps.size(); ++i) {
     const sim::DrillGrasp& g = grasps[i];
     nominal.push_back(g.nominal_error_m);
     truth.push_back(g.true_error_m);
     nominal_axis.push_back(g.nominal_axis_error_deg);
     true_axis.push_back(g.true_axis_error_deg);
-    csv << i << "," << g.rotation_deg << "," << g.nominal_error_m << "," << g.true_error_m << ","
-        << g.nominal_axis_error_deg << "," << g.true_axis_error_deg << "\n";
+    if (g.estimated_error_m) {
+      estimated.push_back(*g.estimated_error_m);
+      estimated_axis.push_back(*g.estimated_axis_error_deg);
+    } else {
+      ++without_estimate;
+    }
+    csv << g.grasp << "," << g.rotation_deg << "," << g.nominal_error_m << "," << g.true_error_m
+        << "," << g.nominal_axis_error_deg << "," << g.true_axis_error_deg << ","
+        << (g.estimated_error_m ? std::to_string(*g.estimated_error_m) : "") << ","
+        << (g.estimated_axis_error_deg ? std::to_string(*g.estimated_axis_error_deg) : "") << "\n";
   }
   const nlohmann::ordered_json n = Summary(nominal), t = Summary(truth);
   nlohmann::ordered_json report;
   report["format"] = "toolframe.sim-report/1";
   report["scenario"] = "drill";
-  report["setup"] = {{"grasps", drill_options.grasps},
-                     {"seed", drill_options.seed},
-                     {"max_rotation_deg", drill_options.max_rotation_deg},
-                     {"bit_length_m", 0.20},
-                     {"pivot_from_palm_m", 0.06}};
-  report["metrics"] = {{"placement_error_median_m",
-                        {{"nominal", n["median"]}, {"estimated", nullptr}, {"true", t["median"]}}},
-                       {"placement_error_p95_m",
-                        {{"nominal", n["p95"]}, {"estimated", nullptr}, {"true", t["p95"]}}},
-                       {"placement_error_max_m",
-                        {{"nominal", n["max"]}, {"estimated", nullptr}, {"true", t["max"]}}},
-                       {"bit_axis_error_median_deg",
-                        {{"nominal", Summary(nominal_axis)["median"]},
-                         {"estimated", nullptr},
-                         {"true", Summary(true_axis)["median"]}}}};
-  report["estimated_missing"] =
-      "the stereo-tip tool frames from rendered views of each grasp are not wired in yet (issue 8)";
-  const bool pass = t["median"].get<double>() <= 0.003;
+  const bool given = !options.given.empty();
+  report["setup"] =
+      given ? nlohmann::ordered_json{{"dataset", drill_dataset},
+                                     {"tools", drill_tools},
+                                     {"grasps", grasps.size()},
+                                     {"nominal", "the chordal mean of the grasps' truths"}}
+            : nlohmann::ordered_json{{"grasps", drill_options.grasps},
+                                     {"seed", drill_options.seed},
+                                     {"max_rotation_deg", drill_options.max_rotation_deg},
+                                     {"bit_length_m", 0.20},
+                                     {"pivot_from_palm_m", 0.06}};
+  const nlohmann::ordered_json e =
+      estimated.empty()
+          ? nlohmann::ordered_json{{"median", nullptr}, {"p95", nullptr}, {"max", nullptr}}
+          : Summary(estimated);
+  report["metrics"] = {
+      {"placement_error_median_m",
+       {{"nominal", n["median"]}, {"estimated", e["median"]}, {"true", t["median"]}}},
+      {"placement_error_p95_m",
+       {{"nominal", n["p95"]}, {"estimated", e["p95"]}, {"true", t["p95"]}}},
+      {"placement_error_max_m",
+       {{"nominal", n["max"]}, {"estimated", e["max"]}, {"true", t["max"]}}},
+      {"bit_axis_error_median_deg",
+       {{"nominal", Summary(nominal_axis)["median"]},
+        {"estimated", estimated_axis.empty() ? nlohmann::ordered_json(nullptr)
+                                             : Summary(estimated_axis)["median"]},
+        {"true", Summary(true_axis)["median"]}}},
+      {"grasps_without_estimate", without_estimate}};
+  if (estimated.empty())
+    report["estimated_missing"] = given
+                                      ? "no usable tool in --tools for these grasps"
+                                      : "drawn grasps: give --dataset and --tools for an estimate";
+  // The controller places the true frame within 3 mm; with an estimate, its median too.
+  const bool pass = t["median"].get<double>() <= 0.003 &&
+                    (estimated.empty() || e["median"].get<double>() <= 0.003);
   report["pass"] = pass;
   WriteFileAtomic(fs::path(out_dir) / "grasps.csv", csv.str());
   WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
-  out << "sim drill, " << grasps.size() << " grasps (+-" << drill_options.max_rotation_deg
-      << " deg): placement error median nominal " << n["median"].get<double>() * 1000
-      << " mm, true frame " << t["median"].get<double>() * 1000 << " mm\n";
+  out << "sim drill, " << grasps.size() << " grasps: placement error median nominal "
+      << n["median"].get<double>() * 1000 << " mm, true frame " << t["median"].get<double>() * 1000
+      << " mm";
+  if (!estimated.empty())
+    out << ", estimated " << e["median"].get<double>() * 1000 << " mm (" << without_estimate
+        << " grasps without an estimate)";
+  out << "\n";
   out << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
   return pass ? kExitOk : kExitFailed;
 }
@@ -150,6 +223,10 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   s.drill->add_option("--seed", s.drill_options.seed, "Random seed of the grasps");
   s.drill->add_option("--max-rotation-deg", s.drill_options.max_rotation_deg,
                       "Grasp rotation, uniform +-");
+  s.drill->add_option("--dataset", s.drill_dataset,
+                      "Instead of drawn grasps: a dataset's grasps (truth.json's hand_from_tip)");
+  s.drill->add_option("--tools", s.drill_tools,
+                      "With --dataset: the estimated tool file, one tool per grasp (stereo-tip)");
   s.servo = sim->add_subcommand(
       "visual-servo",
       "Paper 2 sec. VI: virtual springs on the visually re-estimated tip and on the hand, with a "

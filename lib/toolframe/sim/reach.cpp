@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 #include "toolframe/control/prioritized.h"
 #include "toolframe/control/tasks.h"
@@ -176,7 +177,7 @@ ReachResult RunReach(const ReachOptions& o) {
 namespace toolframe::sim {
 
 std::vector<DrillGrasp> RunDrill(const DrillOptions& options) {
-  if (options.grasps < 1 || options.grasps > 1000)
+  if (options.given.empty() && (options.grasps < 1 || options.grasps > 1000))
     throw std::invalid_argument("sim drill: --grasps must be in 1..1000");
   ReachOptions base = DefaultReach();
   base.robots_dir = options.robots_dir;
@@ -185,36 +186,56 @@ std::vector<DrillGrasp> RunDrill(const DrillOptions& options) {
   // The nominal drill: the bit along the palm's z, its tip 20 cm out; held at the handle, 6 cm out.
   Pose nominal;
   nominal.translation = Eigen::Vector3d(0, 0, 0.20);
+  if (!options.given.empty()) nominal = options.nominal;
   const Eigen::Vector3d pivot(0, 0, 0.06);
   const control::SerialArm arm = control::KukaLwr4();
   // The target on the block's top face (normal +z), within reach with the bit vertical.
   const Eigen::Vector3d start = (arm.BaseFromPalm(base.q0) * nominal).translation;
   base.target = start + Eigen::Vector3d(0.12, 0.15, -0.05);
+  // Where the true tip meets the face (in its plane) and the true bit's angle to the normal, with
+  // the controller given `known`.
+  auto place = [&](const Pose& truth, const Pose& known) {
+    ReachOptions o = base;
+    o.true_palm_from_tip = truth;
+    o.known_palm_from_tip = known;
+    const ReachResult res = RunReach(o);
+    const Eigen::Vector3d d = res.trace.back().tip - o.target;
+    return std::pair<double, double>(Eigen::Vector2d(d.x(), d.y()).norm(),
+                                     res.trace.back().axis_error_deg);
+  };
+  std::vector<DrillGrasp> out;
+  auto run = [&](DrillGrasp r, const Pose& truth, const std::optional<Pose>& estimate) {
+    std::tie(r.nominal_error_m, r.nominal_axis_error_deg) = place(truth, nominal);
+    std::tie(r.true_error_m, r.true_axis_error_deg) = place(truth, truth);
+    if (estimate) {
+      const auto [e, a] = place(truth, *estimate);
+      r.estimated_error_m = e;
+      r.estimated_axis_error_deg = a;
+    }
+    out.push_back(r);
+  };
+  if (!options.given.empty()) {
+    for (const DrillGraspFrames& g : options.given) {
+      DrillGrasp r;
+      r.grasp = g.grasp;
+      const Eigen::AngleAxisd turn(g.truth.rotation * nominal.rotation.transpose());
+      r.rotation_deg = turn.angle() * 180 / kPi;
+      run(r, g.truth, g.estimate);
+    }
+    return out;
+  }
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<DrillGrasp> out;
   for (int g = 0; g < options.grasps; ++g) {
     DrillGrasp r;
+    r.grasp = std::to_string(g);
     r.rotation_deg = u(rng) * options.max_rotation_deg;
     const double heading = u(rng) * kPi;  // the rotation axis across the handle
     const Eigen::Vector3d axis(std::cos(heading), std::sin(heading), 0);
     Pose turn;  // about the axis through the pivot
     turn.rotation = Eigen::AngleAxisd(r.rotation_deg * kPi / 180, axis).toRotationMatrix();
     turn.translation = pivot - turn.rotation * pivot;
-    const Pose truth = turn * nominal;
-    for (const bool known_true : {false, true}) {
-      ReachOptions o = base;
-      o.true_palm_from_tip = truth;
-      o.known_palm_from_tip = known_true ? truth : nominal;
-      const ReachResult res = RunReach(o);
-      const Eigen::Vector3d tip = res.trace.back().tip;
-      const Eigen::Vector3d d = tip - o.target;
-      const double in_plane = Eigen::Vector2d(d.x(), d.y()).norm();
-      const double axis_error = res.trace.back().axis_error_deg;
-      (known_true ? r.true_error_m : r.nominal_error_m) = in_plane;
-      (known_true ? r.true_axis_error_deg : r.nominal_axis_error_deg) = axis_error;
-    }
-    out.push_back(r);
+    run(r, turn * nominal, std::nullopt);
   }
   return out;
 }

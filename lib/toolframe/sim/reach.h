@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -66,15 +67,29 @@ ReachOptions DefaultReach();
 // target on a block's top face with the bit along the face's normal, from a tool frame: the
 // nominal grasp (no estimate) or the true one. The error is where the true tip meets the face,
 // in the face's plane (the push goes along the controller's bit axis, the block's normal).
+// A grasp given from outside (a dataset's truth and a detector's tool file): the plant's true
+// tip frame, and the estimate when the detector gave a usable one.
+struct DrillGraspFrames {
+  std::string grasp;
+  control::Pose truth;
+  std::optional<control::Pose> estimate;
+};
 struct DrillOptions {
   std::filesystem::path robots_dir;
+  // Empty: `grasps` drawn as described above. Otherwise these grasps, with the estimate as a
+  // third controller frame and the nominal one the first grasp's truth turned back to no rotation
+  // is unknown: the nominal frame is `nominal` (a dataset's tool prior).
+  std::vector<DrillGraspFrames> given;
+  control::Pose nominal;
   int grasps = 20;
   std::uint64_t seed = 1;
   double max_rotation_deg = 26;
   double duration_s = 6.0;
 };
 struct DrillGrasp {
-  double rotation_deg = 0;
+  std::string grasp;
+  double rotation_deg = 0;  // drawn grasps: the rotation; given ones: the truth's from nominal
+  std::optional<double> estimated_error_m, estimated_axis_error_deg;
   double nominal_error_m = 0, true_error_m = 0;                // in the block's plane
   double nominal_axis_error_deg = 0, true_axis_error_deg = 0;  // the true bit to the normal
 };
