@@ -124,7 +124,8 @@ int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
     err << "error: " << out_dir << ": cannot create the folder: " << ec.message() << "\n";
     return kExitBadInput;
   }
-  std::vector<double> nominal, truth, nominal_axis, true_axis, estimated, estimated_axis;
+  std::vector<double> nominal, truth, nominal_axis, true_axis, estimated, estimated_axis, force,
+      height;
   int without_estimate = 0;
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   std::ostringstream csv;
@@ -136,6 +137,8 @@ int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
     truth.push_back(g.true_error_m);
     nominal_axis.push_back(g.nominal_axis_error_deg);
     true_axis.push_back(g.true_axis_error_deg);
+    force.push_back(g.true_push_force_n);
+    height.push_back(g.true_tip_height_m);
     if (g.estimated_error_m) {
       estimated.push_back(*g.estimated_error_m);
       estimated_axis.push_back(*g.estimated_axis_error_deg);
@@ -178,7 +181,9 @@ int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
         {"estimated", estimated_axis.empty() ? nlohmann::ordered_json(nullptr)
                                              : Summary(estimated_axis)["median"]},
         {"true", Summary(true_axis)["median"]}}},
-      {"grasps_without_estimate", without_estimate}};
+      {"grasps_without_estimate", without_estimate},
+      {"push_force_median_n", Summary(force)["median"]},
+      {"tip_height_at_push_median_m", Summary(height)["median"]}};
   if (estimated.empty())
     report["estimated_missing"] = given
                                       ? "no usable tool in --tools for these grasps"

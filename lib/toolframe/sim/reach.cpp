@@ -69,6 +69,7 @@ ReachResult RunReach(const ReachOptions& o) {
   spec.obstacle_centre = o.obstacle_centre;
   spec.obstacle_radius_m = o.obstacle_radius_m;
   spec.target = o.target;
+  if (o.push_after_s >= 0) spec.block_top_z = o.target.z();
   Scene scene(spec);
   mjModel* m = scene.model();
   mjData* d = scene.data();
@@ -93,7 +94,10 @@ ReachResult RunReach(const ReachOptions& o) {
     Eigen::VectorXd q(7), qv(7);
     for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
     if (step % control_every == 0) {
-      control::Task tip = control::TipPositionTask(chain, q, o.target, o.tip_gain, o.max_tip_speed);
+      const Eigen::Vector3d approach =
+          o.push_after_s >= 0 ? Eigen::Vector3d(o.target + o.standoff_m * Eigen::Vector3d::UnitZ())
+                              : o.target;
+      control::Task tip = control::TipPositionTask(chain, q, approach, o.tip_gain, o.max_tip_speed);
       const control::Task axis = control::AxisAlignmentTask(chain, q, Eigen::Vector3d::UnitZ(),
                                                             Eigen::Vector3d(0, 0, -1), o.axis_gain);
       // Eq. (7) summed over the arm's bodies against the obstacle (J_p2 = 0: it is fixed).
@@ -139,10 +143,31 @@ ReachResult RunReach(const ReachOptions& o) {
           q_dot[i] = 0;
       }
     }
-    q_des += q_dot * dt;
-    for (int i = 0; i < 7; ++i) {
-      // Gravity (and Coriolis) compensation from the plant's bias forces, plus the PD.
-      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    if (o.push_after_s >= 0 && step * dt >= o.push_after_s) {
+      // Eq. (6) with impedance: the tool frame's tip pulled push_depth below the target, the
+      // bit axis held down; tau = J^T [f; m] on top of the bias forces, a little joint damping.
+      const control::Pose tip_pose = chain.BaseFromTip(q);
+      const control::Jacobian j = chain.TipJacobian(q);
+      const Eigen::Matrix<double, 6, 1> v = j * qv;
+      // The set point slides down the bit axis from the approach point at 2 cm/s to push_depth
+      // below the target: no step at the switch, so no lateral swing before the bit touches.
+      const double travel =
+          std::min(0.02 * (step * dt - o.push_after_s), o.standoff_m + o.push_depth_m);
+      const Eigen::Vector3d x_d = o.target + (o.standoff_m - travel) * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d y = tip_pose.rotation.col(2);
+      Eigen::Matrix<double, 6, 1> wrench;
+      wrench << o.push_stiffness * (x_d - tip_pose.translation) - o.push_damping * v.head<3>(),
+          o.axis_stiffness * y.cross(Eigen::Vector3d(0, 0, -1)) - o.axis_damping * v.tail<3>();
+      const Eigen::VectorXd tau = j.transpose() * wrench;
+      for (int i = 0; i < 7; ++i) d->ctrl[i] = tau[i] - 2.0 * qv[i] + d->qfrc_bias[i];
+      q_des = q;
+      q_dot.setZero();
+    } else {
+      q_des += q_dot * dt;
+      for (int i = 0; i < 7; ++i) {
+        // Gravity (and Coriolis) compensation from the plant's bias forces, plus the PD.
+        d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+      }
     }
     // The measured outcome, with the TRUE tool.
     const Eigen::Vector3d tip_true = (arm.BaseFromPalm(q) * o.true_palm_from_tip).translation;
@@ -169,6 +194,12 @@ ReachResult RunReach(const ReachOptions& o) {
     r.final_tip_error_m = error;
     if (step < steps) mj_step(m, d);
   }
+  // The block's normal force on the tip (frame 0 of each contact is its normal).
+  for (int c = 0; c < d->ncon; ++c) {
+    mjtNum force[6];
+    mj_contactForce(m, d, c, force);
+    r.push_force_n += force[0];
+  }
   return r;
 }
 
@@ -182,7 +213,8 @@ std::vector<DrillGrasp> RunDrill(const DrillOptions& options) {
   ReachOptions base = DefaultReach();
   base.robots_dir = options.robots_dir;
   base.obstacle_radius_m = 0;
-  base.duration_s = options.duration_s;
+  base.duration_s = options.duration_s + 3.0;  // the approach, then 3 s of pushing
+  base.push_after_s = options.duration_s;
   // The nominal drill: the bit along the palm's z, its tip 20 cm out; held at the handle, 6 cm out.
   Pose nominal;
   nominal.translation = Eigen::Vector3d(0, 0, 0.20);
@@ -194,12 +226,15 @@ std::vector<DrillGrasp> RunDrill(const DrillOptions& options) {
   base.target = start + Eigen::Vector3d(0.12, 0.15, -0.05);
   // Where the true tip meets the face (in its plane) and the true bit's angle to the normal, with
   // the controller given `known`.
+  double last_force = 0, last_height = 0;  // of the latest place(): the push's force, tip height
   auto place = [&](const Pose& truth, const Pose& known) {
     ReachOptions o = base;
     o.true_palm_from_tip = truth;
     o.known_palm_from_tip = known;
     const ReachResult res = RunReach(o);
     const Eigen::Vector3d d = res.trace.back().tip - o.target;
+    last_force = res.push_force_n;
+    last_height = d.z();
     return std::pair<double, double>(Eigen::Vector2d(d.x(), d.y()).norm(),
                                      res.trace.back().axis_error_deg);
   };
@@ -207,6 +242,8 @@ std::vector<DrillGrasp> RunDrill(const DrillOptions& options) {
   auto run = [&](DrillGrasp r, const Pose& truth, const std::optional<Pose>& estimate) {
     std::tie(r.nominal_error_m, r.nominal_axis_error_deg) = place(truth, nominal);
     std::tie(r.true_error_m, r.true_axis_error_deg) = place(truth, truth);
+    r.true_push_force_n = last_force;
+    r.true_tip_height_m = last_height;
     if (estimate) {
       const auto [e, a] = place(truth, *estimate);
       r.estimated_error_m = e;

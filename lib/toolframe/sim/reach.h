@@ -39,6 +39,13 @@ struct ReachOptions {
   double epsilon = 0.01;  // eq. (10)'s margin, m/s
   double duration_s = 12.0;
   double tip_gain = 1.5, axis_gain = 2.0, max_tip_speed = 0.15;
+  // The push (paper 1 eq. 6): from push_after_s on (< 0: never), torque control tau = J^T f on
+  // top of the bias forces, f = push_stiffness (x_d - x) - damping v with x_d push_depth_m below
+  // the target along the bit axis, and a torque holding the axis; a block under the target.
+  double push_after_s = -1;
+  double standoff_m = 0.02;  // with a push: the approach stops this far above the target
+  double push_depth_m = 0.01, push_stiffness = 400, push_damping = 40;
+  double axis_stiffness = 30, axis_damping = 3;
 };
 
 struct ReachSample {
@@ -54,6 +61,7 @@ struct ReachResult {
   double time_to_reach_s = -1;      // first time within 5 mm (-1: never)
   double path_length_m = 0;
   double max_axis_error_deg = 0;  // after 1 s
+  double push_force_n = 0;        // the block's normal force on the tip at the end (0: no contact)
 };
 
 // Runs the scenario; throws InputError when the model cannot be loaded.
@@ -92,6 +100,7 @@ struct DrillGrasp {
   std::optional<double> estimated_error_m, estimated_axis_error_deg;
   double nominal_error_m = 0, true_error_m = 0;                // in the block's plane
   double nominal_axis_error_deg = 0, true_axis_error_deg = 0;  // the true bit to the normal
+  double true_push_force_n = 0, true_tip_height_m = 0;         // the push with the true frame
 };
 std::vector<DrillGrasp> RunDrill(const DrillOptions& options);
 

@@ -48,6 +48,9 @@ Scene::Scene(const SceneSpec& spec) {
                      Num(spec.tool_mass_kg) + "\" diaginertia=\"0.001 0.001 0.001\"/>" +
                      "<geom type=\"capsule\" fromto=\"0 0 0 " + Vec(tip) +
                      "\" size=\"0.015\" contype=\"0\" conaffinity=\"0\" rgba=\"0.3 0.3 0.35 1\"/>" +
+                     (spec.block_top_z ? "<geom name=\"tip\" type=\"sphere\" pos=\"" + Vec(tip) +
+                                             "\" size=\"0.003\" contype=\"1\" conaffinity=\"1\"/>"
+                                       : std::string()) +
                      "<site name=\"tip\" pos=\"" + Vec(tip) + "\" xyaxes=\"" + Vec(r.col(0)) + " " +
                      Vec(r.col(1)) + "\"/></body>";
   xml.replace(at, marker.size(), tool);
@@ -57,6 +60,11 @@ Scene::Scene(const SceneSpec& spec) {
     world += "<geom name=\"obstacle\" type=\"sphere\" pos=\"" + Vec(spec.obstacle_centre) +
              "\" size=\"" + Num(spec.obstacle_radius_m) +
              "\" contype=\"0\" conaffinity=\"0\" rgba=\"0.8 0.1 0.1 1\"/>";
+  if (spec.block_top_z) {
+    const Eigen::Vector3d c(spec.target.x(), spec.target.y(), *spec.block_top_z - 0.05);
+    world += "<geom name=\"block\" type=\"box\" pos=\"" + Vec(c) +
+             "\" size=\"0.15 0.15 0.05\" contype=\"1\" conaffinity=\"1\" rgba=\"0.6 0.5 0.3 1\"/>";
+  }
   const std::size_t end = xml.find("</worldbody>");
   if (end == std::string::npos) throw InputError(file.string(), "", "no </worldbody>");
   xml.insert(end, world);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <optional>
 
 #include "toolframe/control/arm.h"
 
@@ -20,6 +21,9 @@ struct SceneSpec {
   Eigen::Vector3d obstacle_centre = Eigen::Vector3d::Zero();
   double obstacle_radius_m = 0;  // 0: no obstacle
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  // A block whose top face (at this height, centred under the target) the bit's point touches:
+  // the only contact pair of the scene (the tip's 3 mm sphere and the block).
+  std::optional<double> block_top_z;
 };
 
 // The robots/ folder of the source tree this binary was built from.
