@@ -12,6 +12,8 @@
 #include "toolframe/control/arm.h"
 #include "toolframe/control_kdl/kdl_arm.h"
 #include "toolframe/core/error.h"
+#include "toolframe/sim/mujoco_arm.h"
+#include "toolframe/sim/scene.h"
 
 namespace toolframe::control {
 namespace {
@@ -93,6 +95,30 @@ TEST(MujocoModel, TheShippedMjcfIsTheLwr4) {
   }
   mj_deleteData(d);
   mj_deleteModel(m);
+}
+
+TEST(MujocoArm, TheSimulationsAdapterIsTheLwr4) {
+  // The scene of the simulations (the tool inserted at the flange) through the MuJoCo adapter:
+  // the same poses, link frames and Jacobians as the Eigen model (1e-8).
+  sim::SceneSpec spec;
+  spec.palm_from_tip.translation = Eigen::Vector3d(0, 0, 0.15);
+  const sim::Scene scene(spec);
+  const SerialArm dh = KukaLwr4();
+  const sim::MujocoArm mj(scene.model(), dh.limits().velocity);
+  ASSERT_EQ(mj.dof(), 7);
+  EXPECT_LT((mj.limits().upper - dh.limits().upper).cwiseAbs().maxCoeff(), kTolerance);
+  std::mt19937 rng(23);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd q = RandomQ(dh, rng);
+    const Pose a = mj.BaseFromPalm(q), b = dh.BaseFromPalm(q);
+    EXPECT_LT((a.translation - b.translation).norm(), kTolerance);
+    EXPECT_LT((a.rotation - b.rotation).cwiseAbs().maxCoeff(), kTolerance);
+    EXPECT_LT((mj.PalmJacobian(q) - dh.PalmJacobian(q)).cwiseAbs().maxCoeff(), kTolerance);
+    const std::vector<Pose> la = mj.BaseFromLinks(q), lb = dh.BaseFromLinks(q);
+    for (std::size_t i = 0; i < 7; ++i)
+      EXPECT_LT((la[i].translation - lb[i].translation).norm(), kTolerance) << i;
+  }
+  EXPECT_THROW(sim::MujocoArm(scene.model(), Eigen::VectorXd::Ones(9)), std::invalid_argument);
 }
 
 }  // namespace
