@@ -57,6 +57,22 @@ struct SimCommands::State {
 
 namespace {
 
+// A scenario's bad input (an unreadable model, a bad option): one error line, exit 2.
+int Refused(const std::exception& e, std::ostream& err) {
+  if (!dynamic_cast<const InputError*>(&e) && !dynamic_cast<const std::invalid_argument*>(&e))
+    throw;  // not bad input: the app's top level reports it
+  err << "error: " << e.what() << "\n";
+  return kExitBadInput;
+}
+
+// The output folder, created once the run has something to write.
+bool MakeOutput(const std::string& dir, std::ostream& err) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) err << "error: " << dir << ": cannot create the folder: " << ec.message() << "\n";
+  return !ec;
+}
+
 nlohmann::ordered_json Summary(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   auto at = [&](double q) {
@@ -111,23 +127,13 @@ int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
       options.nominal.translation = mean / static_cast<double>(options.given.size());
     }
     grasps = sim::RunDrill(options);
-  } catch (const InputError& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const std::invalid_argument& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
+  } catch (const std::exception& e) {
+    return Refused(e, err);
   }
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) {
-    err << "error: " << out_dir << ": cannot create the folder: " << ec.message() << "\n";
-    return kExitBadInput;
-  }
+  if (!MakeOutput(out_dir, err)) return kExitBadInput;
   std::vector<double> nominal, truth, nominal_axis, true_axis, estimated, estimated_axis, force,
       height;
   int without_estimate = 0;
-  nlohmann::ordered_json per = nlohmann::ordered_json::array();
   std::ostringstream csv;
   csv << "grasp,rotation_deg,nominal_error_m,true_error_m,nominal_axis_error_deg,"
          "true_axis_error_deg,estimated_error_m,estimated_axis_error_deg\n";
@@ -254,19 +260,10 @@ int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
       o.visual = visual;
       results.emplace_back(visual ? "visual" : "feed-forward", sim::RunServo(o));
     }
-  } catch (const InputError& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const std::invalid_argument& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
+  } catch (const std::exception& e) {
+    return Refused(e, err);
   }
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) {
-    err << "error: " << out_dir << ": cannot create the folder: " << ec.message() << "\n";
-    return kExitBadInput;
-  }
+  if (!MakeOutput(out_dir, err)) return kExitBadInput;
   nlohmann::ordered_json report;
   report["format"] = "toolframe.sim-report/1";
   report["scenario"] = "visual-servo";
@@ -345,15 +342,8 @@ int SimCommands::Run(std::ostream& out, std::ostream& err) {
       o.beta_max = run.beta_max;
       o.guard = run.guard;
       const sim::ReachResult r = sim::RunReach(o);
-      if (all.empty()) {
-        // The model loaded: only now is there anything to write.
-        std::error_code ec;
-        fs::create_directories(s.out_dir, ec);
-        if (ec) {
-          err << "error: " << s.out_dir << ": cannot create the folder: " << ec.message() << "\n";
-          return kExitBadInput;
-        }
-      }
+      // The model loaded: only now is there anything to write.
+      if (all.empty() && !MakeOutput(s.out_dir, err)) return kExitBadInput;
       nlohmann::ordered_json j = {
           {"run", run.name}, {"beta_max", run.beta_max}, {"guard", run.guard}};
       j["metrics"] = Metrics(r);
@@ -376,9 +366,8 @@ int SimCommands::Run(std::ostream& out, std::ostream& err) {
                r.min_limit_margin_rad > 0;
       }
     }
-  } catch (const InputError& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
+  } catch (const std::exception& e) {
+    return Refused(e, err);
   }
   report["runs"] = all;
   report["pass"] = pass;
