@@ -89,6 +89,7 @@ nlohmann::ordered_json Summary(std::vector<double> v) {
 int SimCommands::State::RunDrill(std::ostream& out, std::ostream& err) const {
   std::vector<sim::DrillGrasp> grasps;
   sim::DrillOptions options = drill_options;
+  options.robots_dir = robots_dir;
   try {
     if (!drill_dataset.empty()) {
       // The dataset's grasps: the plant holds each truth; the nominal frame is their chordal
@@ -229,7 +230,7 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       "Paper 1 sec. 4.2: the bit's tip to a target on a block over grasps rotated +-26 deg, "
       "with the nominal and the true tool frame");
   s.drill->add_option("--out", s.out_dir, "Output folder (report.json, grasps.csv)")->required();
-  s.drill->add_option("--robots", s.drill_options.robots_dir, "Folder with kuka_lwr4.xml");
+  s.drill->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
   s.drill->add_option("--grasps", s.drill_options.grasps, "Grasps drawn");
   s.drill->add_option("--seed", s.drill_options.seed, "Random seed of the grasps");
   s.drill->add_option("--max-rotation-deg", s.drill_options.max_rotation_deg,
@@ -244,7 +245,7 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       "tool file 2 cm off");
   s.servo->add_option("--out", s.out_dir, "Output folder (report.json, trace-<run>.csv)")
       ->required();
-  s.servo->add_option("--robots", s.servo_options.robots_dir, "Folder with kuka_lwr4.xml");
+  s.servo->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
   s.servo->add_option("--tool-error-m", s.servo_options.tool_error_m,
                       "The tool file's tip error (sideways)");
   s.servo->add_option("--pixel-noise", s.servo_options.pixel_noise, "Detection noise, px");
@@ -257,6 +258,7 @@ int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
   try {
     for (const bool visual : {true, false}) {
       sim::ServoOptions o = servo_options;
+      o.robots_dir = robots_dir;
       o.visual = visual;
       results.emplace_back(visual ? "visual" : "feed-forward", sim::RunServo(o));
     }

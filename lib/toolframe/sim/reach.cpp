@@ -90,6 +90,7 @@ ReachResult RunReach(const ReachOptions& o) {
   r.min_limit_margin_rad = 1e9;
   double beta = 0;
   Eigen::Vector3d last_tip = (arm.BaseFromPalm(o.q0) * o.true_palm_from_tip).translation;
+  const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
   for (int step = 0; step <= steps; ++step) {
     Eigen::VectorXd q(7), qv(7);
     for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
@@ -102,7 +103,6 @@ ReachResult RunReach(const ReachOptions& o) {
                                                             Eigen::Vector3d(0, 0, -1), o.axis_gain);
       // Eq. (7) summed over the arm's bodies against the obstacle (J_p2 = 0: it is fixed).
       Eigen::VectorXd grad_ca = Eigen::VectorXd::Zero(7);
-      const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
       std::vector<control::Task> guards;
       const std::vector<Body> bodies =
           o.obstacle_radius_m > 0 ? Bodies(arm, q, o.known_palm_from_tip) : std::vector<Body>{};
@@ -170,9 +170,9 @@ ReachResult RunReach(const ReachOptions& o) {
       }
     }
     // The measured outcome, with the TRUE tool.
-    const Eigen::Vector3d tip_true = (arm.BaseFromPalm(q) * o.true_palm_from_tip).translation;
+    const Pose base_from_palm = arm.BaseFromPalm(q);
+    const Eigen::Vector3d tip_true = (base_from_palm * o.true_palm_from_tip).translation;
     double clearance = 1e9;
-    const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
     if (o.obstacle_radius_m > 0) {
       for (const Body& b : Bodies(arm, q, o.true_palm_from_tip))
         clearance = std::min(clearance, control::Closest(b.capsule, obstacle).distance);
@@ -186,7 +186,7 @@ ReachResult RunReach(const ReachOptions& o) {
     r.path_length_m += (tip_true - last_tip).norm();
     last_tip = tip_true;
     if (r.time_to_reach_s < 0 && error < 0.005) r.time_to_reach_s = step * dt;
-    const Eigen::Vector3d z = arm.BaseFromPalm(q).rotation * o.true_palm_from_tip.rotation.col(2);
+    const Eigen::Vector3d z = base_from_palm.rotation * o.true_palm_from_tip.rotation.col(2);
     const double axis_error = std::acos(std::clamp(-z.z(), -1.0, 1.0)) * 180 / kPi;
     if (step * dt >= 1.0) r.max_axis_error_deg = std::max(r.max_axis_error_deg, axis_error);
     if (step % 10 == 0)
