@@ -228,7 +228,19 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.disparity.uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
-  bool with_levelset = false, sgbm_five_way = false;
+  bool with_levelset = false, sgbm_five_way = false, no_extension = false;
+  stereo_tip_detect_cmd->add_flag("--no-bit-extension", no_extension,
+                                  "Do not follow the bit beyond the depth region (step 4b)");
+  stereo_tip_detect_cmd->add_option("--extension-cone-deg", so.extension.cone_deg,
+                                    "Step 4b: directions searched around the region's end, deg");
+  stereo_tip_detect_cmd->add_option("--extension-contrast", so.extension.min_contrast_grey,
+                                    "Step 4b: the bit's least contrast to both sides, grey levels");
+  stereo_tip_detect_cmd->add_option("--extension-cost", so.extension.max_cost_grey,
+                                    "Step 4b: largest mean left-right difference on the bit");
+  stereo_tip_detect_cmd->add_option("--extension-distinct", so.extension.distinct_ratio,
+                                    "Step 4b: match cost at most this of the off-bit cost");
+  stereo_tip_detect_cmd->add_option("--extension-gap", so.extension.max_gap_steps,
+                                    "Step 4b: failed steps a ray may bridge");
   stereo_tip_detect_cmd->add_flag("--levelset", with_levelset,
                                   "Refine the depth region with the Chan-Vese level set (paper 1)");
   stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,
@@ -574,6 +586,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     }
     if (stereo_tip_detect_cmd->parsed()) {
       so.levelset = with_levelset;
+      so.extend_bit = !no_extension;
       so.disparity.three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);
     }

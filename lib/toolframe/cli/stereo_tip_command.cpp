@@ -33,6 +33,12 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"sgbm_p2", o.disparity.p2_per_channel_px},
           {"sgbm_lr_check_px", o.disparity.disp12_max_diff},
           {"sgbm_speckle_window", o.disparity.speckle_window},
+          {"extend_bit", o.extend_bit},
+          {"extension_cone_deg", o.extension.cone_deg},
+          {"extension_min_contrast_grey", o.extension.min_contrast_grey},
+          {"extension_max_cost_grey", o.extension.max_cost_grey},
+          {"extension_distinct_ratio", o.extension.distinct_ratio},
+          {"extension_max_gap_steps", o.extension.max_gap_steps},
           {"levelset", o.levelset},
           {"levelset_ring_px", o.levelset_ring_px},
           {"levelset_core_px", o.levelset_core_px},
@@ -151,7 +157,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
   }
 
   std::map<std::string, int> counts;
-  std::vector<double> total, disparity, segmentation, levelset, right, geometry;
+  std::vector<double> total, disparity, segmentation, levelset, extension, right, geometry;
   for (const Detection& d : detections) {
     ++counts[stereo_tip::StatusName(d.status)];
     if (d.status == Status::kFailed) continue;
@@ -159,6 +165,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     disparity.push_back(d.times.disparity);
     segmentation.push_back(d.times.segmentation);
     levelset.push_back(d.times.levelset);
+    extension.push_back(d.times.extension);
     right.push_back(d.times.right);
     geometry.push_back(d.times.geometry);
   }
@@ -170,6 +177,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
                       {"disparity", Median(disparity)},
                       {"segmentation", Median(segmentation)},
                       {"levelset", Median(levelset)},
+                      {"extension", Median(extension)},
                       {"right", Median(right)},
                       {"geometry", Median(geometry)}};
     j["grasps"] = grasp_summary;

@@ -268,10 +268,45 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     const double bit_px = bit_prior * f / target.z();
     contour = Refine(grey_roi, region, o, target_px - Eigen::Vector2d(roi.x, roi.y),
                      o.levelset_disc_bit_lengths * bit_px);
-    Debug(o, frame.id, "contour", contour);
     t2 = Clock::now();
     d.times.levelset = Ms(t, t2);
     t = t2;
+
+    // Step 4b: the bit followed in both images beyond the region's end (SGBM loses thin bits).
+    cv::Mat1f depth_map = disparity;
+    if (o.extend_bit) {
+      BitExtensionOptions eo = o.extension;
+      eo.max_length_px = std::min(eo.max_length_px, 1.6 * bit_px + 10.0);
+      const std::optional<BitExtension> extension =
+          ExtendAlongBit(left, right, roi.tl(), contour, disparity,
+                         target_px - Eigen::Vector2d(roi.x, roi.y), eo);
+      if (extension && !o.debug_dir.empty()) {
+        std::fprintf(stderr, "%s extension: (%.1f %.1f) -> (%.1f %.1f), %.1f px, %zu steps on\n",
+                     frame.id.c_str(), extension->start_px.x() + roi.x,
+                     extension->start_px.y() + roi.y, extension->end_px.x() + roi.x,
+                     extension->end_px.y() + roi.y, extension->length_px,
+                     extension->samples.size());
+      }
+      if (extension) {
+        depth_map = disparity.clone();
+        for (const Eigen::Vector3d& s : extension->samples) {
+          const cv::Point c(static_cast<int>(std::lround(s.x())),
+                            static_cast<int>(std::lround(s.y())));
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const cv::Point q = c + cv::Point(dx, dy);
+              if (q.x < 0 || q.y < 0 || q.x >= contour.cols || q.y >= contour.rows) continue;
+              contour(q) = 255;
+              depth_map(q) = static_cast<float>(s.z());
+            }
+        }
+        cv::line(contour, cv::Point2d(extension->start_px.x(), extension->start_px.y()),
+                 cv::Point2d(extension->end_px.x(), extension->end_px.y()), 255, 3);
+      }
+      d.times.extension = Ms(t, Clock::now());
+      t = Clock::now();
+    }
+    Debug(o, frame.id, "contour", contour);
 
     const Eigen::Vector2d roi_origin(roi.x, roi.y);
     const std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
@@ -293,7 +328,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       std::vector<float> values;
       for (int y = 0; y < contour.rows; ++y)
         for (int x = 0; x < contour.cols; ++x)
-          if (contour(y, x) && !std::isnan(disparity(y, x))) values.push_back(disparity(y, x));
+          if (contour(y, x) && !std::isnan(depth_map(y, x))) values.push_back(depth_map(y, x));
       if (!values.empty()) {
         std::nth_element(values.begin(),
                          values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2),
@@ -302,7 +337,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
         for (int y = 0; y < contour.rows; ++y) {
           for (int x = 0; x < contour.cols; ++x) {
             if (!contour(y, x)) continue;
-            const float dd = std::isnan(disparity(y, x)) ? median : disparity(y, x);
+            const float dd = std::isnan(depth_map(y, x)) ? median : depth_map(y, x);
             // u_right = u_left - d (a measured disparity already includes the rectified
             // cameras' principal-point offset).
             const int xr =
@@ -331,7 +366,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     Eigen::Vector3d p_tip, p_second;
     bool have = false;
     const std::optional<Eigen::Vector2d> line =
-        DisparityAlongAxis(disparity, contour, *axis, second.distance_px);
+        DisparityAlongAxis(depth_map, contour, *axis, second.distance_px);
     if (o.depth_from == "both-images" && right_axis) {
       const double d_tip = tip_rect.x() - right_axis->tip_px.x();
       p_tip = rs.PointFromDisparity(tip_rect.x(), tip_rect.y(), d_tip);
@@ -384,8 +419,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
           const Eigen::Vector2d q = tip_roi - axis->direction * step + n * k;
           const int x = static_cast<int>(std::lround(q.x())),
                     y = static_cast<int>(std::lround(q.y()));
-          if (x < 0 || y < 0 || x >= disparity.cols || y >= disparity.rows) continue;
-          const float dd = disparity(y, x);
+          if (x < 0 || y < 0 || x >= depth_map.cols || y >= depth_map.rows) continue;
+          const float dd = depth_map(y, x);
           if (std::isnan(dd)) continue;
           const double z = fb / (dd - rs.disparity_offset_px);
           if (z > 0) nearest = std::min(nearest, z);

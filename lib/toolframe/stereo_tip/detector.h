@@ -28,8 +28,25 @@ struct DisparityOptions {
   int downsample = 1;          // 1, or 2: half resolution (faster, loses thin bits)
 };
 
+// Following the bit beyond the depth region (stages.h, ExtendAlongBit; docs/stereo-tip.md).
+struct BitExtensionOptions {
+  double cone_deg = 30.0;  // directions searched around the region's local direction
+  double angle_step_deg = 2.0;
+  int start_radius_px = 5;       // ray starts: the region's boundary pixels this near its end
+  double max_length_px = 200.0;  // the detector sets it from the bit length prior
+  double min_contrast_grey = 8.0;
+  double max_cost_grey = 12.0;  // mean absolute left-right difference on the bit
+  double distinct_ratio = 0.6;
+  double appearance_grey = 15.0;  // the bit's centre stays this near its median (or half its contrast)
+  int max_gap_steps = 3;
+  int min_run_px = 6;
+};
+
 struct DetectorOptions {
   DisparityOptions disparity;
+  // toolframe's step 4b: the bit followed in both images beyond the depth region's end.
+  bool extend_bit = true;
+  BitExtensionOptions extension;
   // The working window: a square around the target's pixel, this many bit lengths (the dataset's
   // tool prior, else bit_length_m, else 0.1 m) either side, and depths within depth_margin_m of
   // the target's. The tip is the contour point closest to the target (sec. 3), so it lies in it.
@@ -87,7 +104,8 @@ struct DetectorOptions {
 struct StageTimesMs {
   // levelset: the left contour (0 without --levelset); right: carrying the contour to the right
   // image and finding the tip and axis there (sanity check ii).
-  double load = 0, disparity = 0, segmentation = 0, levelset = 0, right = 0, geometry = 0,
+  double load = 0, disparity = 0, segmentation = 0, levelset = 0, extension = 0, right = 0,
+         geometry = 0,
          total = 0;
 };
 

@@ -77,6 +77,7 @@ nlohmann::ordered_json DetectionToJson(const Detection& d) {
                    {"disparity", d.times.disparity},
                    {"segmentation", d.times.segmentation},
                    {"levelset", d.times.levelset},
+                   {"extension", d.times.extension},
                    {"right", d.times.right},
                    {"geometry", d.times.geometry},
                    {"total", d.times.total}};

@@ -1,6 +1,7 @@
 #include "toolframe/stereo_tip/stages.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -326,6 +327,246 @@ std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, co
       keep[i] = std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()) <= 3.0 * 1.4826 * mad;
   }
   return line;
+}
+
+namespace {
+
+// Bilinear grey value at (x, y); false outside the image.
+bool Sample(const cv::Mat1b& image, double x, double y, double* value) {
+  if (!(x >= 0.0 && y >= 0.0 && x <= image.cols - 1.0 && y <= image.rows - 1.0)) return false;
+  const int x0 = std::min(static_cast<int>(x), image.cols - 2 < 0 ? 0 : image.cols - 2);
+  const int y0 = std::min(static_cast<int>(y), image.rows - 2 < 0 ? 0 : image.rows - 2);
+  const double fx = x - x0, fy = y - y0;
+  const int x1 = std::min(x0 + 1, image.cols - 1), y1 = std::min(y0 + 1, image.rows - 1);
+  *value = (1 - fy) * ((1 - fx) * image(y0, x0) + fx * image(y0, x1)) +
+           fy * ((1 - fx) * image(y1, x0) + fx * image(y1, x1));
+  return true;
+}
+
+// One ray of ExtendAlongBit, in whole-image pixels.
+struct RayScan {
+  const cv::Mat1b& left;
+  const cv::Mat1b& right;
+  const cv::Mat1f& disparity;  // SGBM's, over the window at `origin`
+  const Eigen::Vector2d origin;
+  const BitExtensionOptions& o;
+
+  // SGBM's disparity at whole-image p (NaN outside the window or where it has none).
+  float Sgbm(const Eigen::Vector2d& p) const {
+    const int x = static_cast<int>(std::lround(p.x() - origin.x())),
+              y = static_cast<int>(std::lround(p.y() - origin.y()));
+    if (x < 0 || y < 0 || x >= disparity.cols || y >= disparity.rows) return kNaN;
+    return disparity(y, x);
+  }
+
+  // The matching patch trails the step: along -4..0 (so a step on the bit means the bit reaches
+  // it), 3 across; the contrast uses the last two cross-sections.
+  static constexpr int kTrail = 4, kAcross = 1;
+
+  // Mean |left - right| of the patch at disparity d; < 0 when a sample leaves an image.
+  double Cost(const Eigen::Vector2d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& n,
+              double d) const {
+    double sum = 0.0;
+    int count = 0;
+    for (int a = -kTrail; a <= 0; ++a) {
+      for (int c = -kAcross; c <= kAcross; ++c) {
+        const Eigen::Vector2d q = p + a * u + c * n;
+        double l = 0, r = 0;
+        if (!Sample(left, q.x(), q.y(), &l) || !Sample(right, q.x() - d, q.y(), &r)) return -1.0;
+        sum += std::abs(l - r);
+        ++count;
+      }
+    }
+    return sum / count;
+  }
+
+  // Mean of the left image over the last two cross-sections at `across` .. `across` + `width`
+  // - 1 px from the ray (negative: the other side); false outside the image.
+  bool Mean(const Eigen::Vector2d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& n,
+            int from, int to, double* mean) const {
+    double sum = 0.0;
+    int count = 0;
+    for (int a = -1; a <= 0; ++a) {
+      for (int c = from; c <= to; ++c) {
+        double v = 0;
+        const Eigen::Vector2d q = p + a * u + c * n;
+        if (!Sample(left, q.x(), q.y(), &v)) return false;
+        sum += v;
+        ++count;
+      }
+    }
+    *mean = sum / count;
+    return true;
+  }
+
+  // The centre's contrast against the background: over flanks 3-4, 5-6 and 8-9 px out, the
+  // largest of the smaller difference to the two sides; *offset the flank's inner edge.
+  double Contrast(const Eigen::Vector2d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& n,
+                  double* centre, int* offset) const {
+    if (!Mean(p, u, n, -kAcross, kAcross, centre)) return 0.0;
+    double best = 0.0;
+    *offset = 3;
+    for (const int k : {3, 5, 8}) {
+      double a = 0, b = 0;
+      if (!Mean(p, u, n, k, k + 1, &a) || !Mean(p, u, n, -k - 1, -k, &b)) continue;
+      const double c = std::min(std::abs(*centre - a), std::abs(*centre - b));
+      if (c > best) {
+        best = c;
+        *offset = k;
+      }
+    }
+    return best;
+  }
+
+  struct Result {
+    double end_s = 0.0;  // the last step on the bit
+    int on = 0, steps = 0;
+    double cost_sum = 0.0;
+    std::vector<Eigen::Vector3d> samples;  // whole-image x, y, disparity
+  };
+
+  Result Run(const Eigen::Vector2d& start, const Eigen::Vector2d& u, double d0) const {
+    const Eigen::Vector2d n(-u.y(), u.x());
+    const bool along_rows = std::abs(u.y()) < std::sin(20.0 * M_PI / 180.0);
+    Result r;
+    double d_prev = d0;
+    int gap = 0;
+    std::vector<double> centres, contrasts;
+    for (int s = 1; s <= static_cast<int>(o.max_length_px); ++s) {
+      const Eigen::Vector2d p = start + s * u;
+      bool on = false;
+      int offset = 3;
+      double centre = 0.0;
+      const double contrast = Contrast(p, u, n, &centre, &offset);
+      double best = -1.0, best_d = d_prev;
+      if (contrast >= o.min_contrast_grey) on = true;
+      // The bit's own appearance: once three steps are on it, the centre stays near their
+      // median (the target or clutter at the bit's depth beyond the tip looks different).
+      if (on && centres.size() >= 3) {
+        const double ref = UpperMedian(centres), ref_contrast = UpperMedian(contrasts);
+        on = std::abs(centre - ref) <= std::max(o.appearance_grey, 0.5 * ref_contrast);
+      }
+      if (on) {
+        on = false;
+        for (double dd = -1.0; dd <= 1.0 + 1e-9; dd += 0.5) {
+          const double c = Cost(p, u, n, d_prev + dd);
+          if (c >= 0 && (best < 0 || c < best)) {
+            best = c;
+            best_d = d_prev + dd;
+          }
+        }
+        if (best >= 0 && best <= o.max_cost_grey) {
+          on = true;
+          // SGBM's own disparity here is the other explanation: where it disagrees, the bit's
+          // match must be clearly better than SGBM's (SGBM gives a lost bit the background's
+          // disparity, which mismatches it; on the background beyond a tip it is the better
+          // match). Along the rows without SGBM's disparity nothing tells the depths apart.
+          const float sgbm = Sgbm(p);
+          if (!std::isnan(sgbm) && std::abs(sgbm - best_d) > 2.0) {
+            const double c = Cost(p, u, n, sgbm);
+            on = c >= 0 && best <= o.distinct_ratio * c;
+          } else if (std::isnan(sgbm) && along_rows) {
+            on = false;
+          }
+          if (on && !along_rows) {
+            const double shift = offset + 1.0;
+            const double a = Cost(p, u, n, best_d - shift), b = Cost(p, u, n, best_d + shift);
+            double off = -1.0;
+            if (a >= 0) off = a;
+            if (b >= 0) off = off < 0 ? b : std::min(off, b);
+            on = off >= 0 && best <= o.distinct_ratio * off;
+          }
+        }
+      }
+      if (on) {
+        gap = 0;
+        ++r.on;
+        r.cost_sum += best;
+        r.end_s = s;
+        d_prev = best_d;
+        centres.push_back(centre);
+        contrasts.push_back(contrast);
+        r.samples.emplace_back(p.x(), p.y(), best_d);
+      } else if (++gap > o.max_gap_steps) {
+        break;
+      }
+    }
+    r.steps = static_cast<int>(std::lround(r.end_s));
+    return r;
+  }
+};
+
+}  // namespace
+
+std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1b& right,
+                                           const cv::Point& roi_origin, const cv::Mat1b& region,
+                                           const cv::Mat1f& disparity,
+                                           const Eigen::Vector2d& target_px,
+                                           const BitExtensionOptions& o) {
+  if (left.size() != right.size() || region.size() != disparity.size())
+    throw std::invalid_argument("ExtendAlongBit: image sizes differ");
+  const std::vector<cv::Point> boundary = BoundaryPixels(region);
+  if (boundary.empty()) return std::nullopt;
+  const cv::Point end = NearestPixel(boundary, target_px);
+  const Eigen::Vector2d end_px(end.x, end.y);
+  // The region's local direction at its end: the principal axis of its pixels within 15 px
+  // (the chuck the bit leaves, or the bit's own visible part), pointing out of the region.
+  const int radius = 15;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> near;
+  std::vector<float> start_disparities;
+  for (int y = std::max(0, end.y - radius); y <= std::min(region.rows - 1, end.y + radius); ++y) {
+    for (int x = std::max(0, end.x - radius); x <= std::min(region.cols - 1, end.x + radius);
+         ++x) {
+      if (!region(y, x)) continue;
+      const Eigen::Vector2d p(x, y);
+      const double dist = (p - end_px).norm();
+      if (dist > radius) continue;
+      near.push_back(p);
+      mean += p;
+      if (dist <= 6.0 && !std::isnan(disparity(y, x))) start_disparities.push_back(disparity(y, x));
+    }
+  }
+  if (near.size() < 5 || start_disparities.empty()) return std::nullopt;
+  mean /= static_cast<double>(near.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const Eigen::Vector2d& p : near) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  Eigen::Vector2d axis = eig.eigenvectors().col(1);
+  if (axis.dot(end_px - mean) < 0) axis = -axis;
+  // A blob with no direction of its own: towards the target.
+  if (eig.eigenvalues()(1) < 1.5 * eig.eigenvalues()(0) && (target_px - end_px).norm() > 1.0)
+    axis = (target_px - end_px).normalized();
+  const double d0 = UpperMedian(std::vector<double>(start_disparities.begin(),
+                                                    start_disparities.end()));
+
+  const RayScan scan{left, right, disparity, Eigen::Vector2d(roi_origin.x, roi_origin.y), o};
+  const Eigen::Vector2d origin(roi_origin.x, roi_origin.y);
+  std::optional<BitExtension> best;
+  double best_cost = 0.0;
+  const double base = std::atan2(axis.y(), axis.x());
+  for (const cv::Point& b : boundary) {
+    const Eigen::Vector2d start(b.x, b.y);
+    if ((start - end_px).norm() > o.start_radius_px) continue;
+    for (double a = -o.cone_deg; a <= o.cone_deg + 1e-9; a += o.angle_step_deg) {
+      const double angle = base + a * M_PI / 180.0;
+      const Eigen::Vector2d u(std::cos(angle), std::sin(angle));
+      const RayScan::Result r = scan.Run(start + origin, u, d0);
+      if (r.end_s < o.min_run_px || r.on < 0.7 * r.steps) continue;
+      const double cost = r.cost_sum / r.on;
+      if (best && (r.end_s < best->length_px || (r.end_s == best->length_px && cost >= best_cost)))
+        continue;
+      BitExtension e;
+      e.start_px = start;
+      e.end_px = start + r.end_s * u;
+      e.length_px = r.end_s;
+      for (const Eigen::Vector3d& s : r.samples)
+        e.samples.emplace_back(s.x() - origin.x(), s.y() - origin.y(), s.z());
+      best = std::move(e);
+      best_cost = cost;
+    }
+  }
+  return best;
 }
 
 }  // namespace toolframe::stereo_tip

@@ -81,4 +81,30 @@ SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
 std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,
                                                   const TipAndAxis& axis, double length_px);
 
+// toolframe's step 4b (docs/stereo-tip.md, "Following the bit beyond the depth region"): a drill
+// bit is a few pixels wide, and semi-global matching often loses it, or breaks it, in front of a
+// background at another depth, while both images still show it. From the depth region's end
+// nearest the target, rays within `cone_deg` of the region's local direction are followed one
+// pixel at a time in both rectified images; a step belongs to the bit when (a) its 5 x 3 patch
+// along the ray differs from the background on both sides by at least `min_contrast_grey`, (b)
+// the right image matches it at a disparity tracked from the region's (within 1 px of the last
+// step's) with a mean absolute difference of at most `max_cost_grey`, and (c) unless the ray is
+// within 20 degrees of the rows (where a horizontal shift stays on the bit), that match is
+// distinct: at most `distinct_ratio` of the cost with the right patch shifted off the bit. A ray
+// ends after more than `max_gap_steps` failed steps; the longest ray with at least 70 % of its
+// steps on the bit wins, and one shorter than `min_run_px` is no extension. (Options in
+// detector.h.)
+struct BitExtension {
+  Eigen::Vector2d start_px = Eigen::Vector2d::Zero(), end_px = Eigen::Vector2d::Zero();  // ROI
+  std::vector<Eigen::Vector3d> samples;  // (x, y, disparity) of the steps on the bit, ROI pixels
+  double length_px = 0.0;
+};
+// `left` and `right` are the whole rectified images, the others the working window's (origin
+// `roi_origin`); `disparity` is the window's SGBM disparity (the region's start disparity).
+std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1b& right,
+                                           const cv::Point& roi_origin, const cv::Mat1b& region,
+                                           const cv::Mat1f& disparity,
+                                           const Eigen::Vector2d& target_px,
+                                           const BitExtensionOptions& options);
+
 }  // namespace toolframe::stereo_tip
