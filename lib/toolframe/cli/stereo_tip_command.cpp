@@ -56,6 +56,8 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"lambda_outside", o.lambda_outside},
           {"levelset_max_iterations", o.levelset_max_iterations},
           {"aspect_threshold", o.aspect_threshold},
+          {"second_point_persist_px", o.second_point_persist_px},
+          {"contour_close_px", o.contour_close_px},
           {"depth_from", o.depth_from},
           {"bit_length_m", o.bit_length_m},
           {"reprojection_tolerance_px", o.reprojection_tolerance_px},

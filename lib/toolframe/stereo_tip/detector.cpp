@@ -62,6 +62,19 @@ cv::Mat1b BestOverlap(const cv::Mat1b& mask, const cv::Mat1b& reference) {
   return out;
 }
 
+cv::Mat1b LargestComponent(const cv::Mat1b& mask) {
+  cv::Mat1i labels, stats;
+  cv::Mat centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  cv::Mat1b out(mask.size(), uchar(0));
+  if (n <= 1) return out;
+  int best = 1;
+  for (int i = 2; i < n; ++i)
+    if (stats(i, cv::CC_STAT_AREA) > stats(best, cv::CC_STAT_AREA)) best = i;
+  out.setTo(255, labels == best);
+  return out;
+}
+
 cv::Rect Clamp(const cv::Rect& r, const cv::Size& size) { return r & cv::Rect({0, 0}, size); }
 
 void Debug(const DetectorOptions& o, const std::string& id, const char* what,
@@ -306,12 +319,17 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       d.times.extension = Ms(t, Clock::now());
       t = Clock::now();
     }
+    if (o.contour_close_px > 0) {
+      cv::morphologyEx(contour, contour, cv::MORPH_CLOSE,
+                       cv::getStructuringElement(
+                           cv::MORPH_ELLIPSE, {2 * o.contour_close_px + 1, 2 * o.contour_close_px + 1}));
+    }
     Debug(o, frame.id, "contour", contour);
 
     const Eigen::Vector2d roi_origin(roi.x, roi.y);
     const std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
-    const SecondPoint second = FindSecondPoint(contour, *axis);
+    const SecondPoint second = FindSecondPoint(contour, *axis, 6.0, o.second_point_persist_px);
     d.has_geometry = true;
     d.aspect_ratio = second.aspect_ratio;
     tip_rect = axis->tip_px + roi_origin;
@@ -347,6 +365,9 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
         }
         cv::morphologyEx(carried, carried, cv::MORPH_CLOSE,
                          cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+        // Pixels carried by a stray disparity land apart from the tool: the largest component.
+        carried = LargestComponent(carried);
+        Debug(o, frame.id, "right_carried", carried);
         if (cv::countNonZero(carried) > 0) {
           const Eigen::Vector2d right_origin(right_roi.x, right_roi.y);
           const Eigen::Vector2d target_right_px =

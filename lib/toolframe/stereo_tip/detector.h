@@ -79,8 +79,14 @@ struct DetectorOptions {
   // The level set of Appendix A on the region (true), or the depth region itself as the contour
   // (false, the default: measured, docs/stereo-tip.md "Why the level set is off by default").
   bool levelset = false;
-  // Second point and the decision (sec. 4.1).
+  // Second point and the decision (sec. 4.1). second_point_persist_px: a widening of the region
+  // counts for the rectangle only when this many cross-sections either side are as wide (0: the
+  // paper's tight rectangle; stages.h, FindSecondPoint).
   double aspect_threshold = 2.0;
+  int second_point_persist_px = 0;
+  // The contour closed (morphologically) by a disc of this radius before the geometry: notches of
+  // a thin bit's matched mask would cut its longest inside line short.
+  int contour_close_px = 2;
   // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's
   // choice) or "both-images" (the tip and axis found in the right image too, triangulated).
   std::string depth_from = "disparity";

@@ -263,23 +263,33 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
   return std::nullopt;
 }
 
-SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px) {
+SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px,
+                            int persist_px) {
   const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());
-  SecondPoint best;
-  double width = 1.0;  // the tight rectangle's width so far (at least one pixel)
   const int steps = static_cast<int>(std::floor(axis.length_px));
+  // The mask's cross-section through each axis point, both sides.
+  std::vector<double> raw(static_cast<std::size_t>(steps + 1), 1.0);
   for (int t = 1; t <= steps; ++t) {
     const Eigen::Vector2d c = axis.tip_px + axis.direction * t;
-    // The mask's cross-section through the axis point, both sides.
     double lo = 0.0, hi = 0.0;
     while (lo > -400 && Inside(mask, c.x() + n.x() * (lo - 0.5), c.y() + n.y() * (lo - 0.5)))
       lo -= 0.5;
     while (hi < 400 && Inside(mask, c.x() + n.x() * (hi + 0.5), c.y() + n.y() * (hi + 0.5)))
       hi += 0.5;
-    width = std::max(width, hi - lo + 1.0);
+    raw[static_cast<std::size_t>(t)] = hi - lo + 1.0;
+  }
+  SecondPoint best;
+  double width = 1.0;  // the tight rectangle's width so far (at least one pixel)
+  for (int t = 1; t <= steps; ++t) {
+    // A widening counts once it persists over persist_px cross-sections on both sides (the
+    // chuck does; a blob of fattened disparity on the bit does not).
+    double w = raw[static_cast<std::size_t>(t)];
+    for (int k = std::max(1, t - persist_px); k <= std::min(steps, t + persist_px); ++k)
+      w = std::min(w, raw[static_cast<std::size_t>(k)]);
+    width = std::max(width, w);
     const double aspect = t / width;
     if (t >= min_distance_px && aspect > best.aspect_ratio) {
-      best.px = c;
+      best.px = axis.tip_px + axis.direction * t;
       best.distance_px = t;
       best.width_px = width;
       best.aspect_ratio = aspect;

@@ -71,8 +71,11 @@ struct SecondPoint {
 // The tight rectangle between the tip and a candidate location along the axis encloses the
 // mask's cross-sections up to there; the location maximising length / width is where the bit
 // leaves the chuck (paper 1, sec. 4.1). Candidates from `min_distance_px` to the axis length.
+// `persist_px` > 0 (toolframe's): a cross-section widens the rectangle only as far as the
+// cross-sections within persist_px either side are all as wide (a short blob of fattened
+// disparity on the bit is not the chuck); 0: the paper's tight rectangle.
 SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
-                            double min_distance_px = 6.0);
+                            double min_distance_px = 6.0, int persist_px = 0);
 
 // Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
 // the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
