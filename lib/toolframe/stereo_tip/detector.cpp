@@ -355,7 +355,16 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
         for (int y = 0; y < contour.rows; ++y) {
           for (int x = 0; x < contour.cols; ++x) {
             if (!contour(y, x)) continue;
-            const float dd = std::isnan(depth_map(y, x)) ? median : depth_map(y, x);
+            // A pixel without a disparity of its own (a hole, or added by the closing) takes the
+            // nearest one's along the row, else the region's median.
+            float dd = depth_map(y, x);
+            for (int k = 1; std::isnan(dd) && k <= 6; ++k) {
+              if (x - k >= 0 && contour(y, x - k) && !std::isnan(depth_map(y, x - k)))
+                dd = depth_map(y, x - k);
+              else if (x + k < contour.cols && contour(y, x + k) && !std::isnan(depth_map(y, x + k)))
+                dd = depth_map(y, x + k);
+            }
+            if (std::isnan(dd)) dd = median;
             // u_right = u_left - d (a measured disparity already includes the rectified
             // cameras' principal-point offset).
             const int xr =
