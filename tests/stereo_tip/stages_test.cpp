@@ -146,5 +146,64 @@ TEST(Stages, DisparityOfATexturedPlaneInFrontOfATexturedBackground) {
   EXPECT_NEAR(off_plane[off_plane.size() / 2], 20.0, 0.25);
 }
 
+// A rectified pair: a textured background at disparity 20, a textured chuck (x 180-220, y 40-80)
+// at disparity 50, and optionally a bright bit 5 px wide leaving it downwards to y = 160, at
+// `bit_disparity`. The region is the chuck alone and SGBM's disparity 20 on the bit (lost).
+struct BitScene {
+  cv::Mat1b left, right, region;
+  cv::Mat1f disparity;
+};
+BitScene MakeBitScene(bool with_bit, double bit_disparity) {
+  cv::RNG rng(77);  // reseeded: the same textures every run
+  cv::Mat1b background(240, 480), chuck(40, 40);
+  rng.fill(background, cv::RNG::UNIFORM, 0, 160);
+  rng.fill(chuck, cv::RNG::UNIFORM, 60, 200);
+  cv::GaussianBlur(background, background, {3, 3}, 0.8);
+  BitScene s;
+  s.left = background.clone();
+  s.right = cv::Mat1b(background.size(), uchar(0));
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 480; ++x) s.right(y, x) = background(y, std::min(479, x + 20));
+  chuck.copyTo(s.left(cv::Rect(180, 40, 40, 40)));
+  chuck.copyTo(s.right(cv::Rect(130, 40, 40, 40)));
+  if (with_bit) {
+    const int shift = static_cast<int>(std::lround(bit_disparity));
+    s.left(cv::Rect(198, 80, 5, 80)).setTo(220);
+    s.right(cv::Rect(198 - shift, 80, 5, 80)).setTo(220);
+  }
+  s.region = cv::Mat1b(background.size(), uchar(0));
+  s.region(cv::Rect(180, 40, 40, 40)).setTo(255);
+  s.disparity = cv::Mat1f(background.size(), 20.0f);
+  s.disparity(cv::Rect(180, 40, 40, 40)).setTo(50.0f);
+  return s;
+}
+
+TEST(Stages, TheBitIsFollowedInBothImagesBeyondTheDepthRegion) {
+  const BitScene s = MakeBitScene(true, 50.0);
+  const std::optional<BitExtension> e = ExtendAlongBit(
+      s.left, s.right, {0, 0}, s.region, s.disparity, Eigen::Vector2d(200, 200), {});
+  ASSERT_TRUE(e.has_value());
+  // The bit's free end at y = 159 (its last row): the steps are whole pixels and the patch
+  // trails the step, so within 2 px.
+  EXPECT_NEAR(e->end_px.y(), 159.0, 2.0);
+  EXPECT_NEAR(e->end_px.x(), 200.0, 2.0);
+  ASSERT_FALSE(e->samples.empty());
+  // The tracked disparity stays on the bit's (half-pixel steps).
+  for (const Eigen::Vector3d& sample : e->samples) EXPECT_NEAR(sample.z(), 50.0, 1.0);
+}
+
+TEST(Stages, NoExtensionWithoutABitOrForALineAtTheBackgroundsDepth) {
+  // No bit: the background matches at 20, not near the chuck's 50.
+  const BitScene none = MakeBitScene(false, 0.0);
+  EXPECT_FALSE(ExtendAlongBit(none.left, none.right, {0, 0}, none.region, none.disparity,
+                              Eigen::Vector2d(200, 200), {})
+                   .has_value());
+  // A bright line at the background's depth (a mark on the wall behind): not the bit.
+  const BitScene painted = MakeBitScene(true, 20.0);
+  EXPECT_FALSE(ExtendAlongBit(painted.left, painted.right, {0, 0}, painted.region,
+                              painted.disparity, Eigen::Vector2d(200, 200), {})
+                   .has_value());
+}
+
 }  // namespace
 }  // namespace toolframe::stereo_tip

@@ -190,7 +190,8 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
         << counts["failed"] << " failed\n";
     out << std::fixed << std::setprecision(1) << "median per frame " << Median(total)
         << " ms (disparity " << Median(disparity) << ", segmentation " << Median(segmentation)
-        << ", level set " << Median(levelset) << ", right image " << Median(right) << ", geometry "
+        << ", level set " << Median(levelset) << ", bit extension " << Median(extension)
+        << ", right image " << Median(right) << ", geometry "
         << Median(geometry) << ")\n";
     for (const auto& g : grasp_summary) {
       out << "grasp "

@@ -358,6 +358,7 @@ struct RayScan {
   const cv::Mat1b& left;
   const cv::Mat1b& right;
   const cv::Mat1f& disparity;  // SGBM's, over the window at `origin`
+  const cv::Mat1b& region;     // the depth region, the window's
   const Eigen::Vector2d origin;
   const BitExtensionOptions& o;
 
@@ -444,6 +445,8 @@ struct RayScan {
     std::vector<double> centres, contrasts;
     for (int s = 1; s <= static_cast<int>(o.max_length_px); ++s) {
       const Eigen::Vector2d p = start + s * u;
+      // The ray explores beyond the region only (inside it, it would match the chuck).
+      if (Inside(region, p.x() - origin.x(), p.y() - origin.y())) break;
       bool on = false;
       int offset = 3;
       double centre = 0.0;
@@ -519,47 +522,69 @@ std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1
   if (boundary.empty()) return std::nullopt;
   const cv::Point end = NearestPixel(boundary, target_px);
   const Eigen::Vector2d end_px(end.x, end.y);
-  // The region's local direction at its end: the principal axis of its pixels within 15 px
-  // (the chuck the bit leaves, or the bit's own visible part), pointing out of the region.
-  const int radius = 15;
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  std::vector<Eigen::Vector2d> near;
-  std::vector<float> start_disparities;
-  for (int y = std::max(0, end.y - radius); y <= std::min(region.rows - 1, end.y + radius); ++y) {
-    for (int x = std::max(0, end.x - radius); x <= std::min(region.cols - 1, end.x + radius);
-         ++x) {
-      if (!region(y, x)) continue;
-      const Eigen::Vector2d p(x, y);
-      const double dist = (p - end_px).norm();
-      if (dist > radius) continue;
-      near.push_back(p);
-      mean += p;
-      if (dist <= 6.0 && !std::isnan(disparity(y, x))) start_disparities.push_back(disparity(y, x));
+  // Where the bit may leave: around the region's local direction at its end (the principal axis
+  // of its pixels within 15 px: the bit's visible part, or the chuck), around the whole region's
+  // axis (handle and chuck), and towards the target; each pointing out of the region.
+  auto principal = [&](int radius, Eigen::Vector2d* axis) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    std::vector<Eigen::Vector2d> near;
+    const int r = radius > 0 ? radius : std::max(region.rows, region.cols);
+    for (int y = std::max(0, end.y - r); y <= std::min(region.rows - 1, end.y + r); ++y) {
+      for (int x = std::max(0, end.x - r); x <= std::min(region.cols - 1, end.x + r); ++x) {
+        if (!region(y, x)) continue;
+        const Eigen::Vector2d p(x, y);
+        if (radius > 0 && (p - end_px).norm() > radius) continue;
+        near.push_back(p);
+        mean += p;
+      }
+    }
+    if (near.size() < 5) return false;
+    mean /= static_cast<double>(near.size());
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const Eigen::Vector2d& p : near) cov += (p - mean) * (p - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+    if (eig.eigenvalues()(1) < 1.5 * eig.eigenvalues()(0)) return false;  // no direction
+    *axis = eig.eigenvectors().col(1);
+    if (axis->dot(end_px - mean) < 0) *axis = -*axis;
+    return true;
+  };
+  std::vector<double> bases;
+  Eigen::Vector2d axis;
+  if (principal(15, &axis)) bases.push_back(std::atan2(axis.y(), axis.x()));
+  if (principal(0, &axis)) bases.push_back(std::atan2(axis.y(), axis.x()));
+  if ((target_px - end_px).norm() > 1.0)
+    bases.push_back(std::atan2(target_px.y() - end_px.y(), target_px.x() - end_px.x()));
+  std::vector<double> start_disparities;
+  for (int y = std::max(0, end.y - 6); y <= std::min(region.rows - 1, end.y + 6); ++y)
+    for (int x = std::max(0, end.x - 6); x <= std::min(region.cols - 1, end.x + 6); ++x)
+      if (region(y, x) && !std::isnan(disparity(y, x)) &&
+          (Eigen::Vector2d(x, y) - end_px).norm() <= 6.0)
+        start_disparities.push_back(disparity(y, x));
+  if (bases.empty() || start_disparities.empty()) return std::nullopt;
+  const double d0 = UpperMedian(start_disparities);
+  // The angles searched: the union of the cones, on the angle_step grid.
+  std::vector<double> angles;
+  const int half = static_cast<int>(std::floor(o.cone_deg / o.angle_step_deg));
+  for (const double base : bases) {
+    for (int k = -half; k <= half; ++k) {
+      const double a = base + k * o.angle_step_deg * M_PI / 180.0;
+      bool seen = false;
+      for (const double b : angles)
+        if (std::abs(std::remainder(a - b, 2 * M_PI)) < 0.5 * o.angle_step_deg * M_PI / 180.0)
+          seen = true;
+      if (!seen) angles.push_back(a);
     }
   }
-  if (near.size() < 5 || start_disparities.empty()) return std::nullopt;
-  mean /= static_cast<double>(near.size());
-  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const Eigen::Vector2d& p : near) cov += (p - mean) * (p - mean).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
-  Eigen::Vector2d axis = eig.eigenvectors().col(1);
-  if (axis.dot(end_px - mean) < 0) axis = -axis;
-  // A blob with no direction of its own: towards the target.
-  if (eig.eigenvalues()(1) < 1.5 * eig.eigenvalues()(0) && (target_px - end_px).norm() > 1.0)
-    axis = (target_px - end_px).normalized();
-  const double d0 = UpperMedian(std::vector<double>(start_disparities.begin(),
-                                                    start_disparities.end()));
 
-  const RayScan scan{left, right, disparity, Eigen::Vector2d(roi_origin.x, roi_origin.y), o};
+  const RayScan scan{left, right, disparity, region, Eigen::Vector2d(roi_origin.x, roi_origin.y),
+                     o};
   const Eigen::Vector2d origin(roi_origin.x, roi_origin.y);
   std::optional<BitExtension> best;
   double best_cost = 0.0;
-  const double base = std::atan2(axis.y(), axis.x());
   for (const cv::Point& b : boundary) {
     const Eigen::Vector2d start(b.x, b.y);
     if ((start - end_px).norm() > o.start_radius_px) continue;
-    for (double a = -o.cone_deg; a <= o.cone_deg + 1e-9; a += o.angle_step_deg) {
-      const double angle = base + a * M_PI / 180.0;
+    for (const double angle : angles) {
       const Eigen::Vector2d u(std::cos(angle), std::sin(angle));
       const RayScan::Result r = scan.Run(start + origin, u, d0);
       if (r.end_s < o.min_run_px || r.on < 0.7 * r.steps) continue;
