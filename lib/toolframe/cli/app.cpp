@@ -243,6 +243,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "A widening counts when this many cross-sections each side agree");
   stereo_tip_detect_cmd->add_option("--contour-close-px", so.contour_close_px,
                                     "Close the contour with a disc of this radius before step 4");
+  stereo_tip_detect_cmd->add_flag("--second-point-by-length", so.second_point_by_length,
+                                  "The next ratio maximum at a plausible bit length, if needed");
   stereo_tip_detect_cmd->add_option("--extension-gap", so.extension.max_gap_steps,
                                     "Step 4b: failed steps a ray may bridge");
   stereo_tip_detect_cmd->add_flag("--levelset", with_levelset,

@@ -329,7 +329,36 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     const Eigen::Vector2d roi_origin(roi.x, roi.y);
     const std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
-    const SecondPoint second = FindSecondPoint(contour, *axis, 6.0, o.second_point_persist_px);
+    SecondPoint second = FindSecondPoint(contour, *axis, 6.0, o.second_point_persist_px);
+    // toolframe's: of the ratio's local maxima, the largest whose 3D distance from the tip is a
+    // plausible bit length (the paper's check i), when the largest overall is not.
+    const double bit_length = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
+    if (o.second_point_by_length && bit_length > 0) {
+      const Eigen::Vector2d origin_px(roi.x, roi.y);
+      auto length_of = [&](const SecondPoint& c) {
+        const std::optional<Eigen::Vector2d> l =
+            DisparityAlongAxis(depth_map, contour, *axis, c.distance_px);
+        if (!l) return -1.0;
+        const Eigen::Vector2d a = axis->tip_px + origin_px, b = c.px + origin_px;
+        const Eigen::Vector3d pa = rs.PointFromDisparity(a.x(), a.y(), (*l)(0));
+        const Eigen::Vector3d pb =
+            rs.PointFromDisparity(b.x(), b.y(), (*l)(0) + (*l)(1) * c.distance_px);
+        return pa.allFinite() && pb.allFinite() ? (pa - pb).norm() : -1.0;
+      };
+      const double first = length_of(second);
+      if (!(first >= 2.0 / 3.0 * bit_length && first <= 4.0 / 3.0 * bit_length)) {
+        const std::vector<SecondPoint> candidates =
+            SecondPointCandidates(contour, *axis, 6.0, o.second_point_persist_px);
+        for (std::size_t i = 1; i < candidates.size() && i < 8; ++i) {
+          if (candidates[i].aspect_ratio < o.aspect_threshold) break;
+          const double length = length_of(candidates[i]);
+          if (length >= 2.0 / 3.0 * bit_length && length <= 4.0 / 3.0 * bit_length) {
+            second = candidates[i];
+            break;
+          }
+        }
+      }
+    }
     d.has_geometry = true;
     d.aspect_ratio = second.aspect_ratio;
     tip_rect = axis->tip_px + roi_origin;

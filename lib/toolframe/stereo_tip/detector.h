@@ -84,6 +84,9 @@ struct DetectorOptions {
   // paper's tight rectangle; stages.h, FindSecondPoint).
   double aspect_threshold = 2.0;
   int second_point_persist_px = 0;
+  // When the largest ratio's location is not a plausible bit length away (sanity check i), the
+  // next local maximum of the ratio (above the threshold) that is.
+  bool second_point_by_length = false;
   // The contour closed (morphologically) by a disc of this radius before the geometry: notches of
   // a thin bit's matched mask would cut its longest inside line short.
   int contour_close_px = 2;

@@ -263,8 +263,8 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
   return std::nullopt;
 }
 
-SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px,
-                            int persist_px) {
+std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
+                                               double min_distance_px, int persist_px) {
   const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());
   const int steps = static_cast<int>(std::floor(axis.length_px));
   // The mask's cross-section through each axis point, both sides.
@@ -278,7 +278,7 @@ SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, doubl
       hi += 0.5;
     raw[static_cast<std::size_t>(t)] = hi - lo + 1.0;
   }
-  SecondPoint best;
+  std::vector<SecondPoint> curve;
   double width = 1.0;  // the tight rectangle's width so far (at least one pixel)
   for (int t = 1; t <= steps; ++t) {
     // A widening counts once it persists over persist_px cross-sections on both sides (the
@@ -287,15 +287,31 @@ SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, doubl
     for (int k = std::max(1, t - persist_px); k <= std::min(steps, t + persist_px); ++k)
       w = std::min(w, raw[static_cast<std::size_t>(k)]);
     width = std::max(width, w);
-    const double aspect = t / width;
-    if (t >= min_distance_px && aspect > best.aspect_ratio) {
-      best.px = axis.tip_px + axis.direction * t;
-      best.distance_px = t;
-      best.width_px = width;
-      best.aspect_ratio = aspect;
-    }
+    SecondPoint p;
+    p.px = axis.tip_px + axis.direction * t;
+    p.distance_px = t;
+    p.width_px = width;
+    p.aspect_ratio = t / width;
+    curve.push_back(p);
   }
-  return best;
+  // The local maxima of the ratio (the last location before each widening), largest first.
+  std::vector<SecondPoint> out;
+  for (std::size_t i = 0; i < curve.size(); ++i) {
+    if (curve[i].distance_px < min_distance_px) continue;
+    const bool last = i + 1 == curve.size();
+    if (last || curve[i + 1].aspect_ratio < curve[i].aspect_ratio) out.push_back(curve[i]);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const SecondPoint& a, const SecondPoint& b) {
+    return a.aspect_ratio > b.aspect_ratio;
+  });
+  return out;
+}
+
+SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px,
+                            int persist_px) {
+  const std::vector<SecondPoint> candidates =
+      SecondPointCandidates(mask, axis, min_distance_px, persist_px);
+  return candidates.empty() ? SecondPoint{} : candidates.front();
 }
 
 std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,

@@ -76,6 +76,10 @@ struct SecondPoint {
 // disparity on the bit is not the chuck); 0: the paper's tight rectangle.
 SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
                             double min_distance_px = 6.0, int persist_px = 0);
+// Every local maximum of that ratio along the axis (each the last location before a widening),
+// largest ratio first; FindSecondPoint is the first.
+std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
+                                               double min_distance_px = 6.0, int persist_px = 0);
 
 // Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
 // the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
