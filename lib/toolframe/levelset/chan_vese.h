@@ -3,7 +3,8 @@
 //   c_out|^2
 // (eqs. A.1-A.4, regularised Heaviside H(z) = 1 / (1 + exp(-z))) by gradient descent (eq. A.5)
 // with periodic reinitialisation of phi to a signed distance. docs/levelset.md gives the
-// discretisation, the sign convention and the speed-ups (narrow band, normalised step).
+// discretisation, the sign convention and the speed-ups (a narrow band held as a pixel list, means
+// as running sums, reinitialisation within the band only, normalised step).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -33,6 +34,11 @@ struct ChanVeseOptions {
   // Non-empty (CV_8UC1, the image's size): these pixels stay inside whatever the descent says
   // (a core the contour may not cross, e.g. an eroded region known to be the object).
   cv::Mat keep_inside;
+  // true: result.phi is the signed distance over the whole image (band values kept) and
+  // result.energy is computed. false: both are skipped (two full-image distance transforms and an
+  // exp per pixel, the larger part of a short run): result.phi is exact only within
+  // narrow_band_px + 2 px of the contour and clamped to +-(that + 0.5) beyond; result.energy = NaN.
+  bool full_outputs = true;
 };
 
 struct ChanVeseResult {
@@ -49,6 +55,13 @@ struct ChanVeseResult {
 // an empty image, an initial contour that is empty or covers everything, or bad options.
 ChanVeseResult ChanVese(const cv::Mat& grey, const cv::Mat& initial_inside,
                         const ChanVeseOptions& options = {});
+
+// The same descent done the straightforward way (whole-image means, speed, reinitialisation by two
+// full distance transforms every `reinitialise_every` iterations): the reference the tests hold
+// ChanVese to. Same arguments and results; slower (docs/levelset.md: 1.6x on long contours, 5x on
+// the detector's windows). `full_outputs` is ignored (always true).
+ChanVeseResult ChanVeseReference(const cv::Mat& grey, const cv::Mat& initial_inside,
+                                 const ChanVeseOptions& options = {});
 
 // Eq. A.1 with H(-phi) as the inside indicator (phi < 0 inside), c_in and c_out the
 // H-weighted means (eqs. A.3-A.4), Length = sum |grad H(-phi)| (eq. A.2, central differences).
