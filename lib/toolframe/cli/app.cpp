@@ -228,7 +228,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.disparity.uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
-  bool with_levelset = false, sgbm_five_way = false, no_extension = false;
+  bool with_levelset = false, sgbm_five_way = false, no_extension = false, longest_line = false;
+  stereo_tip_detect_cmd->add_flag("--longest-line-axis", longest_line,
+                                  "The paper's axis only (no refit through the centre line, 5b)");
   stereo_tip_detect_cmd->add_flag("--no-bit-extension", no_extension,
                                   "Do not follow the bit beyond the depth region (step 4b)");
   stereo_tip_detect_cmd->add_option("--extension-cone-deg", so.extension.cone_deg,
@@ -593,6 +595,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (stereo_tip_detect_cmd->parsed()) {
       so.levelset = with_levelset;
       so.extend_bit = !no_extension;
+      so.centre_line_axis = !longest_line;
       so.disparity.three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);
     }

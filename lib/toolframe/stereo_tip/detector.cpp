@@ -327,7 +327,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     Debug(o, frame.id, "contour", contour);
 
     const Eigen::Vector2d roi_origin(roi.x, roi.y);
-    const std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
+    std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
     SecondPoint second = FindSecondPoint(contour, *axis, 6.0, o.second_point_persist_px);
     // toolframe's: of the ratio's local maxima, the largest whose 3D distance from the tip is a
@@ -358,6 +358,12 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
           }
         }
       }
+    }
+    if (o.centre_line_axis) {
+      const TipAndAxis refined = CentreLineAxis(contour, *axis, second.distance_px);
+      axis->tip_px = refined.tip_px;
+      axis->direction = refined.direction;
+      second.px = axis->tip_px + axis->direction * second.distance_px;
     }
     d.has_geometry = true;
     d.aspect_ratio = second.aspect_ratio;

@@ -84,6 +84,8 @@ struct DetectorOptions {
   // paper's tight rectangle; stages.h, FindSecondPoint).
   double aspect_threshold = 2.0;
   int second_point_persist_px = 0;
+  // Step 5b: the axis refitted through the bit's cross-section centres up to the second point.
+  bool centre_line_axis = true;
   // When the largest ratio's location is not a plausible bit length away (sanity check i), the
   // next local maximum of the ratio (above the threshold) that is.
   bool second_point_by_length = false;

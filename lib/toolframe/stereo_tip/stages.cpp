@@ -314,6 +314,50 @@ SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, doubl
   return candidates.empty() ? SecondPoint{} : candidates.front();
 }
 
+TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double length_px) {
+  const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());
+  // (t, offset of the cross-section's centre across the axis)
+  std::vector<Eigen::Vector2d> samples;
+  for (int t = 1; t <= static_cast<int>(std::floor(length_px)); ++t) {
+    const Eigen::Vector2d c = axis.tip_px + axis.direction * t;
+    if (!Inside(mask, c.x(), c.y())) continue;
+    double lo = 0.0, hi = 0.0;
+    while (lo > -400 && Inside(mask, c.x() + n.x() * (lo - 0.5), c.y() + n.y() * (lo - 0.5)))
+      lo -= 0.5;
+    while (hi < 400 && Inside(mask, c.x() + n.x() * (hi + 0.5), c.y() + n.y() * (hi + 0.5)))
+      hi += 0.5;
+    samples.emplace_back(t, 0.5 * (lo + hi));
+  }
+  if (samples.size() < 5) return axis;
+  // A line offset(t) = a + b t through the centres, by least squares with one round of rejection
+  // beyond 3 MAD (a blob on one side of the bit).
+  std::vector<bool> keep(samples.size(), true);
+  Eigen::Vector2d line = Eigen::Vector2d::Zero();
+  for (int round = 0; round < 2; ++round) {
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    int used = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!keep[i]) continue;
+      const Eigen::Vector2d row(1.0, samples[i].x());
+      a += row * row.transpose();
+      rhs += row * samples[i].y();
+      ++used;
+    }
+    if (used < 5) return axis;
+    line = a.ldlt().solve(rhs);
+    std::vector<double> residuals;
+    for (const Eigen::Vector2d& q : samples) residuals.push_back(std::abs(q.y() - line(0) - line(1) * q.x()));
+    const double mad = std::max(0.25, UpperMedian(residuals));
+    for (std::size_t i = 0; i < samples.size(); ++i) keep[i] = residuals[i] <= 3.0 * 1.4826 * mad;
+  }
+  TipAndAxis out = axis;
+  out.direction = (axis.direction + line(1) * n).normalized();
+  // The tip stays where it is along the axis, moved across onto the centre line.
+  out.tip_px = axis.tip_px + line(0) * n;
+  return out;
+}
+
 std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,
                                                   const TipAndAxis& axis, double length_px) {
   const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());

@@ -81,6 +81,12 @@ SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
 std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
                                                double min_distance_px = 6.0, int persist_px = 0);
 
+// toolframe's step 5b: the axis refitted through the centres of the mask's cross-sections from
+// the tip to `length_px` along it (least squares, one round of 3-MAD rejection), the tip moved
+// across onto that line: the longest inside line runs corner to corner of a fattened bit. The
+// input unchanged with fewer than 5 cross-sections.
+TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double length_px);
+
 // Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
 // the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
 // cross-section at each step, two rounds of rejection beyond 3 MAD). nullopt with fewer than 5
