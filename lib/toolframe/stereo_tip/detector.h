@@ -40,9 +40,6 @@ struct BitExtensionOptions {
   double appearance_grey = 15.0;  // the bit's centre stays this near its median (or half its contrast)
   int max_gap_steps = 3;
   int min_run_px = 6;
-  // The appearance reference seeded from the region just behind the ray's start when it looks
-  // like the bit there (at least 4 of 8 steps with the contrast).
-  bool seed_appearance = true;
 };
 
 struct DetectorOptions {

@@ -503,22 +503,6 @@ struct RayScan {
     double d_prev = d0;
     int gap = 0;
     std::vector<double> centres, contrasts;
-    // When the region already holds part of the bit, its look there is the reference: what lies
-    // beyond a tip already found (the target it touches, at its depth) looks different.
-    if (o.seed_appearance) {
-      for (int s = -8; s <= -1; ++s) {
-        const Eigen::Vector2d p = start + s * u;
-        if (!region.empty() && !Inside(region, p.x() - origin.x(), p.y() - origin.y())) continue;
-        int offset = 3;
-        double centre = 0.0;
-        const double contrast = Contrast(p, u, n, &centre, &offset);
-        if (contrast >= o.min_contrast_grey) {
-          centres.push_back(centre);
-          contrasts.push_back(contrast);
-        }
-      }
-      if (centres.size() < 4) centres.clear(), contrasts.clear();
-    }
     for (int s = 1; s <= static_cast<int>(o.max_length_px); ++s) {
       const Eigen::Vector2d p = start + s * u;
       // The ray explores beyond the region only (inside it, it would match the chuck).
