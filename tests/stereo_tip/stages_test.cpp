@@ -180,8 +180,8 @@ BitScene MakeBitScene(bool with_bit, double bit_disparity) {
 
 TEST(Stages, TheBitIsFollowedInBothImagesBeyondTheDepthRegion) {
   const BitScene s = MakeBitScene(true, 50.0);
-  const std::optional<BitExtension> e = ExtendAlongBit(
-      s.left, s.right, {0, 0}, s.region, s.disparity, Eigen::Vector2d(200, 200), {});
+  const std::optional<BitExtension> e =
+      ExtendAlongBit(s.left, s.right, {0, 0}, s.region, s.disparity, Eigen::Vector2d(200, 200), {});
   ASSERT_TRUE(e.has_value());
   // The bit's free end at y = 159 (its last row): the steps are whole pixels and the patch
   // trails the step, so within 2 px.

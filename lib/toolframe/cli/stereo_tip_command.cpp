@@ -193,8 +193,7 @@ int RunStereoTip(const StereoTipCommandOptions& options, std::ostream& out, std:
     out << std::fixed << std::setprecision(1) << "median per frame " << Median(total)
         << " ms (disparity " << Median(disparity) << ", segmentation " << Median(segmentation)
         << ", level set " << Median(levelset) << ", bit extension " << Median(extension)
-        << ", right image " << Median(right) << ", geometry "
-        << Median(geometry) << ")\n";
+        << ", right image " << Median(right) << ", geometry " << Median(geometry) << ")\n";
     for (const auto& g : grasp_summary) {
       out << "grasp "
           << (g["grasp"].get<std::string>().empty() ? "(default)" : g["grasp"].get<std::string>())

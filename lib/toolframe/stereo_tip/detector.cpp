@@ -290,9 +290,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     if (o.extend_bit) {
       BitExtensionOptions eo = o.extension;
       eo.max_length_px = std::min(eo.max_length_px, 1.6 * bit_px + 10.0);
-      const std::optional<BitExtension> extension =
-          ExtendAlongBit(left, right, roi.tl(), contour, disparity,
-                         target_px - Eigen::Vector2d(roi.x, roi.y), eo);
+      const std::optional<BitExtension> extension = ExtendAlongBit(
+          left, right, roi.tl(), contour, disparity, target_px - Eigen::Vector2d(roi.x, roi.y), eo);
       if (extension && !o.debug_dir.empty()) {
         std::fprintf(stderr, "%s extension: (%.1f %.1f) -> (%.1f %.1f), %.1f px, %zu steps on\n",
                      frame.id.c_str(), extension->start_px.x() + roi.x,
@@ -321,8 +320,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     }
     if (o.contour_close_px > 0) {
       cv::morphologyEx(contour, contour, cv::MORPH_CLOSE,
-                       cv::getStructuringElement(
-                           cv::MORPH_ELLIPSE, {2 * o.contour_close_px + 1, 2 * o.contour_close_px + 1}));
+                       cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * o.contour_close_px + 1,
+                                                                     2 * o.contour_close_px + 1}));
     }
     Debug(o, frame.id, "contour", contour);
 
@@ -396,7 +395,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
             for (int k = 1; std::isnan(dd) && k <= 6; ++k) {
               if (x - k >= 0 && contour(y, x - k) && !std::isnan(depth_map(y, x - k)))
                 dd = depth_map(y, x - k);
-              else if (x + k < contour.cols && contour(y, x + k) && !std::isnan(depth_map(y, x + k)))
+              else if (x + k < contour.cols && contour(y, x + k) &&
+                       !std::isnan(depth_map(y, x + k)))
                 dd = depth_map(y, x + k);
             }
             if (std::isnan(dd)) dd = median;

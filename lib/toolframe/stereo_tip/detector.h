@@ -37,7 +37,8 @@ struct BitExtensionOptions {
   double min_contrast_grey = 8.0;
   double max_cost_grey = 12.0;  // mean absolute left-right difference on the bit
   double distinct_ratio = 0.6;
-  double appearance_grey = 15.0;  // the bit's centre stays this near its median (or half its contrast)
+  double appearance_grey =
+      15.0;  // the bit's centre stays this near its median (or half its contrast)
   int max_gap_steps = 3;
   int min_run_px = 6;
 };
@@ -116,8 +117,7 @@ struct StageTimesMs {
   // levelset: the left contour (0 without --levelset); right: carrying the contour to the right
   // image and finding the tip and axis there (sanity check ii).
   double load = 0, disparity = 0, segmentation = 0, levelset = 0, extension = 0, right = 0,
-         geometry = 0,
-         total = 0;
+         geometry = 0, total = 0;
 };
 
 enum class Status { kFound, kNotFound, kRejected, kFailed };

@@ -347,7 +347,8 @@ TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double 
     if (used < 5) return axis;
     line = a.ldlt().solve(rhs);
     std::vector<double> residuals;
-    for (const Eigen::Vector2d& q : samples) residuals.push_back(std::abs(q.y() - line(0) - line(1) * q.x()));
+    for (const Eigen::Vector2d& q : samples)
+      residuals.push_back(std::abs(q.y() - line(0) - line(1) * q.x()));
     const double mad = std::max(0.25, UpperMedian(residuals));
     for (std::size_t i = 0; i < samples.size(); ++i) keep[i] = residuals[i] <= 3.0 * 1.4826 * mad;
   }
@@ -453,8 +454,8 @@ struct RayScan {
 
   // Mean of the left image over the last two cross-sections at `across` .. `across` + `width`
   // - 1 px from the ray (negative: the other side); false outside the image.
-  bool Mean(const Eigen::Vector2d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& n,
-            int from, int to, double* mean) const {
+  bool Mean(const Eigen::Vector2d& p, const Eigen::Vector2d& u, const Eigen::Vector2d& n, int from,
+            int to, double* mean) const {
     double sum = 0.0;
     int count = 0;
     for (int a = -1; a <= 0; ++a) {
