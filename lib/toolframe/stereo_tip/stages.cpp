@@ -23,6 +23,47 @@ bool Inside(const cv::Mat1b& mask, double x, double y) {
   return ix >= 0 && iy >= 0 && ix < mask.cols && iy < mask.rows && mask(iy, ix) != 0;
 }
 
+// The mask's contiguous run through c along the normal n: its ends lo <= 0 <= hi (half pixels).
+void CrossSection(const cv::Mat1b& mask, const Eigen::Vector2d& c, const Eigen::Vector2d& n,
+                  double* lo, double* hi) {
+  *lo = 0.0;
+  *hi = 0.0;
+  while (*lo > -400 && Inside(mask, c.x() + n.x() * (*lo - 0.5), c.y() + n.y() * (*lo - 0.5)))
+    *lo -= 0.5;
+  while (*hi < 400 && Inside(mask, c.x() + n.x() * (*hi + 0.5), c.y() + n.y() * (*hi + 0.5)))
+    *hi += 0.5;
+}
+
+// Least squares y = a + b x over the samples (x, y), refitted `rejections` times without those
+// farther than 3 MAD-sigma (the MAD at least min_mad); nullopt with fewer than 5 samples kept.
+std::optional<Eigen::Vector2d> RobustLineFit(const std::vector<Eigen::Vector2d>& samples,
+                                             int rejections, double min_mad) {
+  std::vector<bool> keep(samples.size(), true);
+  Eigen::Vector2d line = Eigen::Vector2d::Zero();
+  for (int round = 0;; ++round) {
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    int used = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!keep[i]) continue;
+      const Eigen::Vector2d row(1.0, samples[i].x());
+      a += row * row.transpose();
+      rhs += row * samples[i].y();
+      ++used;
+    }
+    if (used < 5) return std::nullopt;
+    line = a.ldlt().solve(rhs);
+    if (round == rejections) return line;
+    std::vector<double> residuals;
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (keep[i])
+        residuals.push_back(std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()));
+    const double mad = std::max(min_mad, UpperMedian(residuals));
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      keep[i] = std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()) <= 3.0 * 1.4826 * mad;
+  }
+}
+
 }  // namespace
 
 cv::Mat1f ComputeDisparity(const cv::Mat1b& left, const cv::Mat1b& right, const cv::Rect& roi,
@@ -272,10 +313,7 @@ std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipA
   for (int t = 1; t <= steps; ++t) {
     const Eigen::Vector2d c = axis.tip_px + axis.direction * t;
     double lo = 0.0, hi = 0.0;
-    while (lo > -400 && Inside(mask, c.x() + n.x() * (lo - 0.5), c.y() + n.y() * (lo - 0.5)))
-      lo -= 0.5;
-    while (hi < 400 && Inside(mask, c.x() + n.x() * (hi + 0.5), c.y() + n.y() * (hi + 0.5)))
-      hi += 0.5;
+    CrossSection(mask, c, n, &lo, &hi);
     raw[static_cast<std::size_t>(t)] = hi - lo + 1.0;
   }
   std::vector<SecondPoint> curve;
@@ -322,36 +360,15 @@ TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double 
     const Eigen::Vector2d c = axis.tip_px + axis.direction * t;
     if (!Inside(mask, c.x(), c.y())) continue;
     double lo = 0.0, hi = 0.0;
-    while (lo > -400 && Inside(mask, c.x() + n.x() * (lo - 0.5), c.y() + n.y() * (lo - 0.5)))
-      lo -= 0.5;
-    while (hi < 400 && Inside(mask, c.x() + n.x() * (hi + 0.5), c.y() + n.y() * (hi + 0.5)))
-      hi += 0.5;
+    CrossSection(mask, c, n, &lo, &hi);
     samples.emplace_back(t, 0.5 * (lo + hi));
   }
   if (samples.size() < 5) return axis;
-  // A line offset(t) = a + b t through the centres, by least squares with one round of rejection
-  // beyond 3 MAD (a blob on one side of the bit).
-  std::vector<bool> keep(samples.size(), true);
-  Eigen::Vector2d line = Eigen::Vector2d::Zero();
-  for (int round = 0; round < 2; ++round) {
-    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    int used = 0;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      if (!keep[i]) continue;
-      const Eigen::Vector2d row(1.0, samples[i].x());
-      a += row * row.transpose();
-      rhs += row * samples[i].y();
-      ++used;
-    }
-    if (used < 5) return axis;
-    line = a.ldlt().solve(rhs);
-    std::vector<double> residuals;
-    for (const Eigen::Vector2d& q : samples)
-      residuals.push_back(std::abs(q.y() - line(0) - line(1) * q.x()));
-    const double mad = std::max(0.25, UpperMedian(residuals));
-    for (std::size_t i = 0; i < samples.size(); ++i) keep[i] = residuals[i] <= 3.0 * 1.4826 * mad;
-  }
+  // A line offset(t) = a + b t through the centres, with one round of rejection beyond 3 MAD (a
+  // blob on one side of the bit).
+  const std::optional<Eigen::Vector2d> fit = RobustLineFit(samples, 1, 0.25);
+  if (!fit) return axis;
+  const Eigen::Vector2d& line = *fit;
   TipAndAxis out = axis;
   out.direction = (axis.direction + line(1) * n).normalized();
   // The tip stays where it is along the axis, moved across onto the centre line.
@@ -373,31 +390,7 @@ std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, co
     }
     if (!values.empty()) samples.emplace_back(t, UpperMedian(values));
   }
-  std::vector<bool> keep(samples.size(), true);
-  Eigen::Vector2d line = Eigen::Vector2d::Zero();
-  for (int round = 0; round < 3; ++round) {
-    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    int used = 0;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      if (!keep[i]) continue;
-      const Eigen::Vector2d row(1.0, samples[i].x());
-      a += row * row.transpose();
-      rhs += row * samples[i].y();
-      ++used;
-    }
-    if (used < 5) return std::nullopt;
-    line = a.ldlt().solve(rhs);
-    if (round == 2) break;
-    std::vector<double> residuals;
-    for (std::size_t i = 0; i < samples.size(); ++i)
-      if (keep[i])
-        residuals.push_back(std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()));
-    const double mad = std::max(0.1, UpperMedian(residuals));
-    for (std::size_t i = 0; i < samples.size(); ++i)
-      keep[i] = std::abs(samples[i].y() - line(0) - line(1) * samples[i].x()) <= 3.0 * 1.4826 * mad;
-  }
-  return line;
+  return RobustLineFit(samples, 2, 0.1);
 }
 
 namespace {
