@@ -232,15 +232,15 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_flag("--longest-line-axis", longest_line,
                                   "The paper's axis only (no refit through the centre line, 5b)");
   stereo_tip_detect_cmd->add_flag("--no-bit-extension", no_extension,
-                                  "Do not follow the bit beyond the depth region (step 4b)");
+                                  "Do not follow the bit beyond the depth region (step 3b)");
   stereo_tip_detect_cmd->add_option("--extension-cone-deg", so.extension.cone_deg,
-                                    "Step 4b: directions searched around the region's end, deg");
+                                    "Step 3b: directions searched around the region's end, deg");
   stereo_tip_detect_cmd->add_option("--extension-contrast", so.extension.min_contrast_grey,
-                                    "Step 4b: the bit's least contrast to both sides, grey levels");
+                                    "Step 3b: the bit's least contrast to both sides, grey levels");
   stereo_tip_detect_cmd->add_option("--extension-cost", so.extension.max_cost_grey,
-                                    "Step 4b: largest mean left-right difference on the bit");
+                                    "Step 3b: largest mean left-right difference on the bit");
   stereo_tip_detect_cmd->add_option("--extension-distinct", so.extension.distinct_ratio,
-                                    "Step 4b: match cost at most this of the off-bit cost");
+                                    "Step 3b: match cost at most this of the off-bit cost");
   stereo_tip_detect_cmd->add_option(
       "--second-point-persist-px", so.second_point_persist_px,
       "A widening counts when this many cross-sections each side agree");
@@ -249,7 +249,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_flag("--second-point-by-length", so.second_point_by_length,
                                   "The next ratio maximum at a plausible bit length, if needed");
   stereo_tip_detect_cmd->add_option("--extension-gap", so.extension.max_gap_steps,
-                                    "Step 4b: failed steps a ray may bridge");
+                                    "Step 3b: failed steps a ray may bridge");
   stereo_tip_detect_cmd->add_flag("--levelset", with_levelset,
                                   "Refine the depth region with the Chan-Vese level set (paper 1)");
   stereo_tip_detect_cmd->add_flag("--sgbm-five-way", sgbm_five_way,

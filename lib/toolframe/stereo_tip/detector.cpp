@@ -285,7 +285,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     d.times.levelset = Ms(t, t2);
     t = t2;
 
-    // Step 4b: the bit followed in both images beyond the region's end (SGBM loses thin bits).
+    // Step 3b: the bit followed in both images beyond the region's end (SGBM loses thin bits).
     cv::Mat1f depth_map = disparity;
     if (o.extend_bit) {
       BitExtensionOptions eo = o.extension;

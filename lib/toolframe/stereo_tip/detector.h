@@ -45,7 +45,7 @@ struct BitExtensionOptions {
 
 struct DetectorOptions {
   DisparityOptions disparity;
-  // toolframe's step 4b: the bit followed in both images beyond the depth region's end.
+  // toolframe's step 3b: the bit followed in both images beyond the depth region's end.
   bool extend_bit = true;
   BitExtensionOptions extension;
   // The working window: a square around the target's pixel, this many bit lengths (the dataset's

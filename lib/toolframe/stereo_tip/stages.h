@@ -94,7 +94,7 @@ TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double 
 std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,
                                                   const TipAndAxis& axis, double length_px);
 
-// toolframe's step 4b (docs/stereo-tip.md, "Following the bit beyond the depth region"): a drill
+// toolframe's step 3b (docs/stereo-tip.md, "Step 3b, following the bit"): a drill
 // bit is a few pixels wide, and semi-global matching often loses it, or breaks it, in front of a
 // background at another depth, while both images still show it. From the depth region's end
 // nearest the target, rays within `cone_deg` of the region's local direction are followed one
