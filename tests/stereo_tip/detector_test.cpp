@@ -22,10 +22,10 @@ TEST(Detector, DemoDatasetRegressionBounds) {
   const std::vector<Detection> d = DetectAll(data, DetectorOptions{});
   ASSERT_EQ(d.size(), 20u);
   const EvalReport r = Evaluate(dataset::ReadTruth(data.truth_path()), d, EvalOptions{});
-  // Measured on 2026-12-12 (docs/results.md): 10 of 17 visible tips found within 10 mm and 10
-  // degrees, no false positive of 3, median tip error 2.4 mm. The bounds leave a frame of slack
-  // so that a harmless change passes and a regression does not.
-  EXPECT_GE(r.counts.at("success"), 9);
+  // Measured on 2026-12-13 (docs/results.md): 14 of 17 visible tips found within 10 mm and 10
+  // degrees (10 before the bit extension), no false positive of 3, median tip error 2.6 mm. The
+  // bounds leave a frame of slack so that a harmless change passes and a regression does not.
+  EXPECT_GE(r.counts.at("success"), 13);
   EXPECT_LE(r.counts.at("false positive"), 1);
   EXPECT_LT(r.tip_error_mm_success.median, 4.0);
   for (const Detection& x : d) {
@@ -38,6 +38,30 @@ TEST(Detector, DemoDatasetRegressionBounds) {
       EXPECT_FALSE(x.reason.empty()) << x.frame_id;
     }
   }
+}
+
+TEST(Detector, TheWidthCheckRejectsWhatIsWiderThanTheBitsDiameterAllows) {
+  // The demo's bit is 6 mm across and its matched mask 8-11 mm wide: allowed half a diameter,
+  // nothing passes, and each rejection names the width; at the default (6 diameters) the same
+  // frames are found as without the check.
+  const dataset::Dataset data = dataset::Dataset::Open(Demo());
+  DetectorOptions strict, off;
+  strict.max_width_diameters = 0.5;
+  off.max_width_diameters = 0.0;
+  const std::vector<Detection> a = DetectAll(data, strict), b = DetectAll(data, off),
+                               c = DetectAll(data, DetectorOptions{});
+  ASSERT_EQ(a.size(), b.size());
+  int wide = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_NE(a[i].status, Status::kFound) << a[i].frame_id;
+    if (b[i].status == Status::kFound) {
+      EXPECT_EQ(a[i].status, Status::kRejected) << a[i].frame_id;
+      EXPECT_NE(a[i].reason.find("mm wide"), std::string::npos) << a[i].reason;
+      ++wide;
+    }
+    EXPECT_EQ(b[i].status, c[i].status) << b[i].frame_id;
+  }
+  EXPECT_GT(wide, 10);
 }
 
 TEST(Detector, ThreadsDoNotChangeTheResult) {

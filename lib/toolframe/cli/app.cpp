@@ -288,6 +288,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option(
       "--occlusion-margin-m", so.occlusion_margin_m,
       "Sanity check: nothing this much nearer just beyond the tip (0: off)");
+  stereo_tip_detect_cmd->add_option(
+      "--max-width-diameters", so.max_width_diameters,
+      "Sanity check: the bit at most this many times the dataset's tip diameter wide (0: off)");
   stereo_tip_detect_cmd->add_option("--axis-tolerance-deg", so.axis_tolerance_deg,
                                     "Sanity check: axis reprojection in the right image, deg");
 

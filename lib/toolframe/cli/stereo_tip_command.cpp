@@ -64,7 +64,8 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"bit_length_m", o.bit_length_m},
           {"reprojection_tolerance_px", o.reprojection_tolerance_px},
           {"axis_tolerance_deg", o.axis_tolerance_deg},
-          {"occlusion_margin_m", o.occlusion_margin_m}};
+          {"occlusion_margin_m", o.occlusion_margin_m},
+          {"max_width_diameters", o.max_width_diameters}};
 }
 
 }  // namespace

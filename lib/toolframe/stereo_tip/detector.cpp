@@ -472,6 +472,19 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
                        " mm apart, not within 2/3..4/3 of the " + FormatFixed(bit * 1000, 1) +
                        " mm bit";
     }
+    // (iv, toolframe's) The bit is thin: the rectangle's width at the tip's depth at most
+    // max_width_diameters times the dataset's tip_diameter_m (a drill without a bit has a chuck
+    // several times as wide; the matched mask fattens a bit by a few millimetres).
+    if (d.checks_passed && o.max_width_diameters > 0 && frame.tool.tip_diameter_m &&
+        *frame.tool.tip_diameter_m > 0) {
+      const double width_m = second.width_px * p_tip.z() / f;
+      if (width_m > o.max_width_diameters * *frame.tool.tip_diameter_m) {
+        d.checks_passed = false;
+        d.check_reason = "the bit is " + FormatFixed(width_m * 1000, 1) + " mm wide, over " +
+                         FormatFixed(o.max_width_diameters, 1) + " times its " +
+                         FormatFixed(*frame.tool.tip_diameter_m * 1000, 1) + " mm diameter";
+      }
+    }
     // (iii, toolframe's) The tip must not be an occlusion boundary: just beyond it along the
     // axis nothing may be nearer to the camera by more than occlusion_margin_m (a plate, the
     // target or the hand hiding the real tip would make the visible end look like one).

@@ -104,6 +104,9 @@ struct DetectorOptions {
   // toolframe's third check: beyond the tip along the axis nothing is nearer by more than this
   // (m); 0 disables it.
   double occlusion_margin_m = 0.05;
+  // toolframe's fourth check: the bit's width (the second point's rectangle at the tip's depth) at
+  // most this many times the dataset's tip_diameter_m; 0 (or no diameter given) skips it.
+  double max_width_diameters = 6.0;
   double axis_tolerance_deg = 10.0;
   int threads = 1;
   // Non-empty: writes each frame's stages there as PNGs (<id>_disparity, _region, _initial,
