@@ -30,15 +30,15 @@ struct DisparityOptions {
 
 // Following the bit beyond the depth region (stages.h, ExtendAlongBit; docs/stereo-tip.md).
 struct BitExtensionOptions {
-  double cone_deg = 30.0;  // directions searched around the region's local direction
+  double cone_deg = 30.0;  // directions searched around each of the three base directions
   double angle_step_deg = 2.0;
   int start_radius_px = 5;       // ray starts: the region's boundary pixels this near its end
   double max_length_px = 200.0;  // the detector sets it from the bit length prior
   double min_contrast_grey = 8.0;
   double max_cost_grey = 12.0;  // mean absolute left-right difference on the bit
   double distinct_ratio = 0.6;
-  double appearance_grey =
-      15.0;  // the bit's centre stays this near its median (or half its contrast)
+  // The bit's centre stays this near its median grey level (or half its contrast, if more).
+  double appearance_grey = 15.0;
   int max_gap_steps = 3;
   int min_run_px = 6;
 };

@@ -94,19 +94,22 @@ TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double 
 std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,
                                                   const TipAndAxis& axis, double length_px);
 
-// toolframe's step 3b (docs/stereo-tip.md, "Step 3b, following the bit"): a drill
-// bit is a few pixels wide, and semi-global matching often loses it, or breaks it, in front of a
-// background at another depth, while both images still show it. From the depth region's end
-// nearest the target, rays within `cone_deg` of the region's local direction are followed one
-// pixel at a time in both rectified images; a step belongs to the bit when (a) its 5 x 3 patch
-// along the ray differs from the background on both sides by at least `min_contrast_grey`, (b)
-// the right image matches it at a disparity tracked from the region's (within 1 px of the last
-// step's) with a mean absolute difference of at most `max_cost_grey`, and (c) unless the ray is
-// within 20 degrees of the rows (where a horizontal shift stays on the bit), that match is
-// distinct: at most `distinct_ratio` of the cost with the right patch shifted off the bit. A ray
-// ends after more than `max_gap_steps` failed steps; the longest ray with at least 70 % of its
-// steps on the bit wins, and one shorter than `min_run_px` is no extension. (Options in
-// detector.h.)
+// toolframe's step 3b (docs/stereo-tip.md, "Step 3b, following the bit"): a drill bit is a few
+// pixels wide, and semi-global matching often loses it, or breaks it, in front of a background at
+// another depth, while both images still show it. From the region's boundary pixels near its end
+// nearest the target, rays within `cone_deg` of three directions (the region's local axis there,
+// its whole axis, and towards the target) are followed one pixel at a time outside the region, in
+// both rectified images. A step belongs to the bit when (a) the centre of its last two
+// cross-sections differs from both sides by at least `min_contrast_grey` and, once three steps
+// are on the bit, stays within max(`appearance_grey`, half the contrast) of their median; (b) a
+// 5 x 3 patch trailing the step matches the right image at a disparity within 1 px of the last
+// step's (from the region's at its end) with a mean absolute difference of at most
+// `max_cost_grey`; (c) where SGBM's disparity there differs by more than 2 px, the match costs at
+// most `distinct_ratio` of the match at SGBM's, and, unless the ray is within 20 degrees of the
+// rows (where a horizontal shift stays on the bit, and without SGBM's disparity the step fails),
+// of the match with the right patch shifted off the bit. A ray ends after more than
+// `max_gap_steps` failed steps; the longest with at least 70 % of its steps on the bit wins, and
+// one shorter than `min_run_px` is no extension. (Options in detector.h.)
 struct BitExtension {
   Eigen::Vector2d start_px = Eigen::Vector2d::Zero(), end_px = Eigen::Vector2d::Zero();  // ROI
   std::vector<Eigen::Vector3d> samples;  // (x, y, disparity) of the steps on the bit, ROI pixels
