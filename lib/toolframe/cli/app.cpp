@@ -241,9 +241,6 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Step 3b: largest mean left-right difference on the bit");
   stereo_tip_detect_cmd->add_option("--extension-distinct", so.extension.distinct_ratio,
                                     "Step 3b: match cost at most this of the off-bit cost");
-  stereo_tip_detect_cmd->add_option(
-      "--second-point-persist-px", so.second_point_persist_px,
-      "A widening counts when this many cross-sections each side agree");
   stereo_tip_detect_cmd->add_option("--contour-close-px", so.contour_close_px,
                                     "Close the contour with a disc of this radius before step 4");
   stereo_tip_detect_cmd->add_flag("--second-point-by-length", so.second_point_by_length,

@@ -221,16 +221,18 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       "reach",
       "Tip to a target, tool axis vertical, joint limits, an obstacle: strict hierarchy vs the "
       "relaxed scheme (paper 4 eqs. 2-10)");
-  s.reach->add_option("--out", s.out_dir, "Output folder (report.json, trace-<run>.csv)")
-      ->required();
-  s.reach->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
+  // Every scenario: its output folder (required) and the robot models' folder.
+  auto add_out_and_robots = [&s](CLI::App* c, const std::string& outputs) {
+    c->add_option("--out", s.out_dir, "Output folder (" + outputs + ")")->required();
+    c->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
+  };
+  add_out_and_robots(s.reach, "report.json, trace-<run>.csv");
   s.reach->add_option("--duration-s", s.duration_s, "Simulated time per run");
   s.drill = sim->add_subcommand(
       "drill",
       "Paper 1 sec. 4.2: the bit's tip to a target on a block over grasps rotated +-26 deg, "
       "with the nominal and the true tool frame");
-  s.drill->add_option("--out", s.out_dir, "Output folder (report.json, grasps.csv)")->required();
-  s.drill->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
+  add_out_and_robots(s.drill, "report.json, grasps.csv");
   s.drill->add_option("--grasps", s.drill_options.grasps, "Grasps drawn");
   s.drill->add_option("--seed", s.drill_options.seed, "Random seed of the grasps");
   s.drill->add_option("--max-rotation-deg", s.drill_options.max_rotation_deg,
@@ -243,9 +245,7 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       "visual-servo",
       "Paper 2 sec. VI: virtual springs on the visually re-estimated tip and on the hand, with a "
       "tool file 2 cm off");
-  s.servo->add_option("--out", s.out_dir, "Output folder (report.json, trace-<run>.csv)")
-      ->required();
-  s.servo->add_option("--robots", s.robots_dir, "Folder with kuka_lwr4.xml (default: robots/)");
+  add_out_and_robots(s.servo, "report.json, trace-<run>.csv");
   s.servo->add_option("--tool-error-m", s.servo_options.tool_error_m,
                       "The tool file's tip error (sideways)");
   s.servo->add_option("--pixel-noise", s.servo_options.pixel_noise, "Detection noise, px");

@@ -56,7 +56,6 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"lambda_outside", o.lambda_outside},
           {"levelset_max_iterations", o.levelset_max_iterations},
           {"aspect_threshold", o.aspect_threshold},
-          {"second_point_persist_px", o.second_point_persist_px},
           {"second_point_by_length", o.second_point_by_length},
           {"centre_line_axis", o.centre_line_axis},
           {"contour_close_px", o.contour_close_px},

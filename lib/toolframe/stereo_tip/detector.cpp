@@ -328,7 +328,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     const Eigen::Vector2d roi_origin(roi.x, roi.y);
     std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
-    SecondPoint second = FindSecondPoint(contour, *axis, 6.0, o.second_point_persist_px);
+    SecondPoint second = FindSecondPoint(contour, *axis);
     // toolframe's: of the ratio's local maxima, the largest whose 3D distance from the tip is a
     // plausible bit length (the paper's check i), when the largest overall is not.
     const double bit_length = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
@@ -346,8 +346,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       };
       const double first = length_of(second);
       if (!(first >= 2.0 / 3.0 * bit_length && first <= 4.0 / 3.0 * bit_length)) {
-        const std::vector<SecondPoint> candidates =
-            SecondPointCandidates(contour, *axis, 6.0, o.second_point_persist_px);
+        const std::vector<SecondPoint> candidates = SecondPointCandidates(contour, *axis);
         for (std::size_t i = 1; i < candidates.size() && i < 8; ++i) {
           if (candidates[i].aspect_ratio < o.aspect_threshold) break;
           const double length = length_of(candidates[i]);

@@ -80,11 +80,8 @@ struct DetectorOptions {
   // The level set of Appendix A on the region (true), or the depth region itself as the contour
   // (false, the default: measured, docs/stereo-tip.md "Why the level set is off by default").
   bool levelset = false;
-  // Second point and the decision (sec. 4.1). second_point_persist_px: a widening of the region
-  // counts for the rectangle only when this many cross-sections either side are as wide (0: the
-  // paper's tight rectangle; stages.h, FindSecondPoint).
+  // Second point and the decision (sec. 4.1).
   double aspect_threshold = 2.0;
-  int second_point_persist_px = 0;
   // Step 5b: the axis refitted through the bit's cross-section centres up to the second point.
   bool centre_line_axis = true;
   // When the largest ratio's location is not a plausible bit length away (sanity check i), the

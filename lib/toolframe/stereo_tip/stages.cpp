@@ -305,7 +305,7 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
 }
 
 std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
-                                               double min_distance_px, int persist_px) {
+                                               double min_distance_px) {
   const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());
   const int steps = static_cast<int>(std::floor(axis.length_px));
   // The mask's cross-section through each axis point, both sides.
@@ -319,12 +319,7 @@ std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipA
   std::vector<SecondPoint> curve;
   double width = 1.0;  // the tight rectangle's width so far (at least one pixel)
   for (int t = 1; t <= steps; ++t) {
-    // A widening counts once it persists over persist_px cross-sections on both sides (the
-    // chuck does; a blob of fattened disparity on the bit does not).
-    double w = raw[static_cast<std::size_t>(t)];
-    for (int k = std::max(1, t - persist_px); k <= std::min(steps, t + persist_px); ++k)
-      w = std::min(w, raw[static_cast<std::size_t>(k)]);
-    width = std::max(width, w);
+    width = std::max(width, raw[static_cast<std::size_t>(t)]);
     SecondPoint p;
     p.px = axis.tip_px + axis.direction * t;
     p.distance_px = t;
@@ -345,10 +340,8 @@ std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipA
   return out;
 }
 
-SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px,
-                            int persist_px) {
-  const std::vector<SecondPoint> candidates =
-      SecondPointCandidates(mask, axis, min_distance_px, persist_px);
+SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px) {
+  const std::vector<SecondPoint> candidates = SecondPointCandidates(mask, axis, min_distance_px);
   return candidates.empty() ? SecondPoint{} : candidates.front();
 }
 

@@ -71,15 +71,12 @@ struct SecondPoint {
 // The tight rectangle between the tip and a candidate location along the axis encloses the
 // mask's cross-sections up to there; the location maximising length / width is where the bit
 // leaves the chuck (paper 1, sec. 4.1). Candidates from `min_distance_px` to the axis length.
-// `persist_px` > 0 (toolframe's): a cross-section widens the rectangle only as far as the
-// cross-sections within persist_px either side are all as wide (a short blob of fattened
-// disparity on the bit is not the chuck); 0: the paper's tight rectangle.
 SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
-                            double min_distance_px = 6.0, int persist_px = 0);
+                            double min_distance_px = 6.0);
 // Every local maximum of that ratio along the axis (each the last location before a widening),
 // largest ratio first; FindSecondPoint is the first.
 std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
-                                               double min_distance_px = 6.0, int persist_px = 0);
+                                               double min_distance_px = 6.0);
 
 // toolframe's step 5b: the axis refitted through the centres of the mask's cross-sections from
 // the tip to `length_px` along it (least squares, one round of 3-MAD rejection), the tip moved
