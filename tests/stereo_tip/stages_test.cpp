@@ -81,6 +81,44 @@ TEST(Stages, TipAxisAndSecondPointOfABitOnItsChuck) {
   EXPECT_NEAR(second.aspect_ratio, 80.0 / 6.0, 80.0 / 6.0 - 80.0 / 7.0);
 }
 
+// Step 5c on a grey image: a bright bit 4 px wide and 70 px long leaving a shaded chuck 20 px
+// wide (a ramp across it, as on a lit cylinder), over a blurred texture, a dark line crossing the
+// bit, the whole turned by 25 degrees (bilinear, so no edge falls on the pixel grid).
+TEST(Stages, TheImagesRectangleEndsWhereTheBitEntersTheChuck) {
+  cv::RNG rng(5);  // reseeded: the same texture every run
+  cv::Mat1b flat(160, 260);
+  rng.fill(flat, cv::RNG::UNIFORM, 40, 140);
+  cv::GaussianBlur(flat, flat, {0, 0}, 2.5);
+  flat(cv::Rect(60, 78, 70, 4)).setTo(220);  // the bit, tip at x = 60
+  for (int x = 130; x < 200; ++x)            // the chuck: rows 70..89, a ramp across
+    for (int y = 70; y < 90; ++y) flat(y, x) = static_cast<uchar>(90 + 5 * (y - 70));
+  cv::line(flat, {95, 60}, {100, 100}, 20, 2);  // clutter across the bit
+  const cv::Point2f centre(60, 80);
+  const cv::Mat rotation = cv::getRotationMatrix2D(centre, -25.0, 1.0);  // y down: +25 deg
+  cv::Mat1b grey;
+  cv::warpAffine(flat, grey, rotation, flat.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  TipAndAxis axis;
+  axis.tip_px = {60, 80};
+  const double a = 25.0 * M_PI / 180.0;
+  axis.direction = {std::cos(a), std::sin(a)};
+  axis.length_px = 120;
+  const std::optional<SecondPoint> end = BitEndFromImage(grey, axis, 130.0);
+  ASSERT_TRUE(end.has_value());
+  // Where the bit enters the chuck, 70 px from the tip: +-3 px (the 3-step average along the
+  // axis and the 5-step median blur the step by about 2 px).
+  EXPECT_NEAR(end->distance_px, 70.0, 3.0);
+  // 70 / 4 for a 4 px bit; the width is measured between slope peaks, so within 1 px of 4.
+  EXPECT_GT(end->aspect_ratio, 70.0 / 5.0);
+  EXPECT_LT(end->aspect_ratio, 70.0 / 3.0);
+  // A bit twice as long, the chuck gone: the rectangle runs on past 100 px.
+  flat(cv::Rect(130, 70, 70, 20)).setTo(90);
+  flat(cv::Rect(60, 78, 140, 4)).setTo(220);
+  cv::warpAffine(flat, grey, rotation, flat.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  const std::optional<SecondPoint> longer = BitEndFromImage(grey, axis, 130.0);
+  ASSERT_TRUE(longer.has_value());
+  EXPECT_GT(longer->distance_px, 100.0);
+}
+
 TEST(Stages, ABlobHasALowAspectRatio) {
   cv::Mat1b blob(100, 100, uchar(0));
   cv::circle(blob, {50, 50}, 25, 255, cv::FILLED);

@@ -228,7 +228,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.disparity.uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
-  bool with_levelset = false, sgbm_five_way = false, no_extension = false, longest_line = false;
+  bool with_levelset = false, sgbm_five_way = false, no_extension = false, longest_line = false,
+       no_image_second = false;
   stereo_tip_detect_cmd->add_flag("--longest-line-axis", longest_line,
                                   "The paper's axis only (no refit through the centre line, 5b)");
   stereo_tip_detect_cmd->add_flag("--no-bit-extension", no_extension,
@@ -243,6 +244,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Step 3b: match cost at most this of the off-bit cost");
   stereo_tip_detect_cmd->add_option("--contour-close-px", so.contour_close_px,
                                     "Close the contour with a disc of this radius before step 4");
+  stereo_tip_detect_cmd->add_flag("--no-image-second-point", no_image_second,
+                                  "The second point from the depth region only (no step 5c)");
+  stereo_tip_detect_cmd->add_option("--bit-end-edge-fraction", so.bit_end.edge_fraction,
+                                    "Step 5c: an edge's least slope, of the profile's strongest");
   stereo_tip_detect_cmd->add_flag("--second-point-by-length", so.second_point_by_length,
                                   "The next ratio maximum at a plausible bit length, if needed");
   stereo_tip_detect_cmd->add_option("--extension-gap", so.extension.max_gap_steps,
@@ -597,6 +602,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       so.levelset = with_levelset;
       so.extend_bit = !no_extension;
       so.centre_line_axis = !longest_line;
+      so.second_point_from_image = !no_image_second;
       so.disparity.three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);
     }

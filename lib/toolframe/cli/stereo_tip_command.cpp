@@ -58,6 +58,8 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"aspect_threshold", o.aspect_threshold},
           {"second_point_by_length", o.second_point_by_length},
           {"centre_line_axis", o.centre_line_axis},
+          {"second_point_from_image", o.second_point_from_image},
+          {"bit_end_edge_fraction", o.bit_end.edge_fraction},
           {"contour_close_px", o.contour_close_px},
           {"depth_from", o.depth_from},
           {"bit_length_m", o.bit_length_m},

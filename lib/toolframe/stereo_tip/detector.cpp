@@ -329,31 +329,32 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
     SecondPoint second = FindSecondPoint(contour, *axis);
+    const double bit_length = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
+    // The 3D distance from the tip to the axis point `distance_px` along it, through the
+    // disparity along the bit (as step 6 computes it; < 0 without one), and the paper's check i.
+    auto length_at = [&](double distance_px) {
+      const std::optional<Eigen::Vector2d> l =
+          DisparityAlongAxis(depth_map, contour, *axis, distance_px);
+      if (!l) return -1.0;
+      const Eigen::Vector2d a = axis->tip_px + roi_origin,
+                            b = axis->tip_px + axis->direction * distance_px + roi_origin;
+      const Eigen::Vector3d pa = rs.PointFromDisparity(a.x(), a.y(), (*l)(0));
+      const Eigen::Vector3d pb =
+          rs.PointFromDisparity(b.x(), b.y(), (*l)(0) + (*l)(1) * distance_px);
+      return pa.allFinite() && pb.allFinite() ? (pa - pb).norm() : -1.0;
+    };
+    auto plausible = [&](double length) {
+      return length >= 2.0 / 3.0 * bit_length && length <= 4.0 / 3.0 * bit_length;
+    };
     // toolframe's: of the ratio's local maxima, the largest whose 3D distance from the tip is a
     // plausible bit length (the paper's check i), when the largest overall is not.
-    const double bit_length = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
-    if (o.second_point_by_length && bit_length > 0) {
-      const Eigen::Vector2d origin_px(roi.x, roi.y);
-      auto length_of = [&](const SecondPoint& c) {
-        const std::optional<Eigen::Vector2d> l =
-            DisparityAlongAxis(depth_map, contour, *axis, c.distance_px);
-        if (!l) return -1.0;
-        const Eigen::Vector2d a = axis->tip_px + origin_px, b = c.px + origin_px;
-        const Eigen::Vector3d pa = rs.PointFromDisparity(a.x(), a.y(), (*l)(0));
-        const Eigen::Vector3d pb =
-            rs.PointFromDisparity(b.x(), b.y(), (*l)(0) + (*l)(1) * c.distance_px);
-        return pa.allFinite() && pb.allFinite() ? (pa - pb).norm() : -1.0;
-      };
-      const double first = length_of(second);
-      if (!(first >= 2.0 / 3.0 * bit_length && first <= 4.0 / 3.0 * bit_length)) {
-        const std::vector<SecondPoint> candidates = SecondPointCandidates(contour, *axis);
-        for (std::size_t i = 1; i < candidates.size() && i < 8; ++i) {
-          if (candidates[i].aspect_ratio < o.aspect_threshold) break;
-          const double length = length_of(candidates[i]);
-          if (length >= 2.0 / 3.0 * bit_length && length <= 4.0 / 3.0 * bit_length) {
-            second = candidates[i];
-            break;
-          }
+    if (o.second_point_by_length && bit_length > 0 && !plausible(length_at(second.distance_px))) {
+      const std::vector<SecondPoint> candidates = SecondPointCandidates(contour, *axis);
+      for (std::size_t i = 1; i < candidates.size() && i < 8; ++i) {
+        if (candidates[i].aspect_ratio < o.aspect_threshold) break;
+        if (plausible(length_at(candidates[i].distance_px))) {
+          second = candidates[i];
+          break;
         }
       }
     }
@@ -362,6 +363,25 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       axis->tip_px = refined.tip_px;
       axis->direction = refined.direction;
       second.px = axis->tip_px + axis->direction * second.distance_px;
+    }
+    // Step 5c, a second opinion where the depth region's location fails check i: the rectangle
+    // of the grey image's cross-sections (the depth region fattens a thin bit near the chuck, or
+    // runs on along the body). Taken when the image shows the more elongated bit (its ratio at
+    // least the threshold and the depth region's) and its location passes check i; the decision
+    // (the aspect ratio) stays the depth region's.
+    if (o.second_point_from_image && bit_length > 0 && !plausible(length_at(second.distance_px))) {
+      const std::optional<SecondPoint> image =
+          BitEndFromImage(left(roi), *axis, 1.6 * bit_px + 10.0, o.bit_end);
+      if (!o.debug_dir.empty() && image)
+        std::fprintf(stderr,
+                     "%s second point: %.1f px ratio %.2f (depth), %.1f px ratio %.2f (image)\n",
+                     frame.id.c_str(), second.distance_px, second.aspect_ratio, image->distance_px,
+                     image->aspect_ratio);
+      if (image && image->aspect_ratio >= std::max(o.aspect_threshold, second.aspect_ratio) &&
+          plausible(length_at(image->distance_px))) {
+        second.distance_px = image->distance_px;
+        second.px = axis->tip_px + axis->direction * second.distance_px;
+      }
     }
     d.has_geometry = true;
     d.aspect_ratio = second.aspect_ratio;

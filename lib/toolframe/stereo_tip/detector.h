@@ -28,6 +28,13 @@ struct DisparityOptions {
   int downsample = 1;          // 1, or 2: half resolution (faster, loses thin bits)
 };
 
+// The second point in the grey image (stages.h, BitEndFromImage; docs/stereo-tip.md).
+struct BitEndOptions {
+  double min_edge_grey = 6.0;  // grey levels per pixel
+  double edge_fraction = 0.4;  // of the profile's strongest edge
+  int half_profile_px = 20;
+};
+
 // Following the bit beyond the depth region (stages.h, ExtendAlongBit; docs/stereo-tip.md).
 struct BitExtensionOptions {
   double cone_deg = 30.0;  // directions searched around each of the three base directions
@@ -87,6 +94,10 @@ struct DetectorOptions {
   // When the largest ratio's location is not a plausible bit length away (sanity check i), the
   // next local maximum of the ratio (above the threshold) that is.
   bool second_point_by_length = false;
+  // Step 5c: the second point where the bit's cross-section widens in the grey image
+  // (BitEndFromImage), the depth region's kept when none is seen.
+  bool second_point_from_image = true;
+  BitEndOptions bit_end;
   // The contour closed (morphologically) by a disc of this radius before the geometry: notches of
   // a thin bit's matched mask would cut its longest inside line short.
   int contour_close_px = 2;

@@ -400,6 +400,81 @@ bool Sample(const cv::Mat1b& image, double x, double y, double* value) {
   return true;
 }
 
+}  // namespace
+
+std::optional<SecondPoint> BitEndFromImage(const cv::Mat1b& grey, const TipAndAxis& axis,
+                                           double max_distance_px, const BitEndOptions& o) {
+  const Eigen::Vector2d u = axis.direction, n(-u.y(), u.x());
+  const int S = o.half_profile_px;
+  const int T = static_cast<int>(std::floor(max_distance_px));
+  std::vector<double> width;  // width[t - 1], t = 1..; ends where the profile leaves the image
+  width.reserve(static_cast<std::size_t>(T));
+  std::vector<double> g(static_cast<std::size_t>(2 * S + 3)), slope(g.size());
+  for (int t = 1; t <= T; ++t) {
+    bool inside = true;
+    for (int s = -S - 1; s <= S + 1 && inside; ++s) {
+      double sum = 0.0;
+      for (int a = -1; a <= 1; ++a) {
+        const Eigen::Vector2d q = axis.tip_px + (t + a) * u + s * n;
+        double v = 0.0;
+        if (!Sample(grey, q.x(), q.y(), &v)) {
+          inside = false;
+          break;
+        }
+        sum += v;
+      }
+      g[static_cast<std::size_t>(s + S + 1)] = sum / 3.0;
+    }
+    if (!inside) break;
+    // |dg/ds| at s = -S..S (index s + S + 1), and the profile's strongest edge.
+    double strongest = 0.0;
+    for (int s = -S; s <= S; ++s) {
+      const std::size_t k = static_cast<std::size_t>(s + S + 1);
+      slope[k] = 0.5 * std::abs(g[k + 1] - g[k - 1]);
+      strongest = std::max(strongest, slope[k]);
+    }
+    const double edge = std::max(o.min_edge_grey, o.edge_fraction * strongest);
+    // The nearest edge on each side: a local maximum of the slope of at least `edge`.
+    auto nearest = [&](int sign) {
+      for (int s = 1; s < S; ++s) {
+        const std::size_t k = static_cast<std::size_t>(sign * s + S + 1);
+        if (slope[k] >= edge && slope[k] >= slope[k - 1] && slope[k] >= slope[k + 1]) {
+          // Sub-pixel: the vertex of the parabola through the peak and its neighbours.
+          const double curvature = slope[k - 1] - 2.0 * slope[k] + slope[k + 1];
+          const double offset =
+              curvature < 0.0 ? 0.5 * (slope[k - 1] - slope[k + 1]) / curvature : 0.0;
+          return s + sign * offset;
+        }
+      }
+      return static_cast<double>(S);
+    };
+    width.push_back(nearest(1) + nearest(-1));
+  }
+  if (width.size() < 8) return std::nullopt;
+  // A 5-step median against clutter crossing the bit, then the paper's tight rectangle.
+  std::optional<SecondPoint> best;
+  double rectangle = 1.0;
+  for (std::size_t i = 0; i < width.size(); ++i) {
+    std::vector<double> window;
+    for (std::size_t k = i >= 2 ? i - 2 : 0; k <= std::min(width.size() - 1, i + 2); ++k)
+      window.push_back(width[k]);
+    rectangle = std::max(rectangle, UpperMedian(window));
+    const double t = static_cast<double>(i + 1);
+    if (t < 6.0) continue;
+    if (!best || t / rectangle > best->aspect_ratio) {
+      SecondPoint p;
+      p.distance_px = t;
+      p.width_px = rectangle;
+      p.aspect_ratio = t / rectangle;
+      p.px = axis.tip_px + u * t;
+      best = p;
+    }
+  }
+  return best;
+}
+
+namespace {
+
 // One ray of ExtendAlongBit, in whole-image pixels.
 struct RayScan {
   const cv::Mat1b& left;

@@ -84,6 +84,20 @@ std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipA
 // input unchanged with fewer than 5 cross-sections.
 TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double length_px);
 
+// toolframe's step 5c (docs/stereo-tip.md, "Step 5c, the second point in the image"): the
+// paper's tight rectangle (FindSecondPoint) measured on the grey image's cross-sections instead
+// of the depth region's, which semi-global matching fattens around a thin bit. At each step t
+// along the axis (1 px, to `max_distance_px` or the image's border) the left image's profile
+// across it (averaged over 3 px along it) gives the width between the nearest edges on either
+// side, an edge being a local maximum of the profile's slope of at least max(`min_edge_grey`,
+// `edge_fraction` x the profile's strongest): a silhouette, not a cylinder's shading. Widths
+// pass a 5-step median (clutter crossing the bit); the rectangle's width up to t is their
+// running maximum, and the location maximising t / width is returned (nullopt with fewer than 8
+// steps). (Options in detector.h.)
+std::optional<SecondPoint> BitEndFromImage(const cv::Mat1b& grey, const TipAndAxis& axis,
+                                           double max_distance_px,
+                                           const BitEndOptions& options = {});
+
 // Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
 // the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
 // cross-section at each step, two rounds of rejection beyond 3 MAD). nullopt with fewer than 5
