@@ -228,8 +228,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "SGBM block size");
   stereo_tip_detect_cmd->add_option("--sgbm-uniqueness", so.disparity.uniqueness_ratio,
                                     "SGBM uniqueness ratio, percent");
-  bool with_levelset = false, sgbm_five_way = false, no_extension = false, longest_line = false,
-       no_image_second = false;
+  bool with_levelset = false, sgbm_five_way = false, no_extension = false, longest_line = false;
   stereo_tip_detect_cmd->add_flag("--longest-line-axis", longest_line,
                                   "The paper's axis only (no refit through the centre line, 5b)");
   stereo_tip_detect_cmd->add_flag("--no-bit-extension", no_extension,
@@ -244,8 +243,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Step 3b: match cost at most this of the off-bit cost");
   stereo_tip_detect_cmd->add_option("--contour-close-px", so.contour_close_px,
                                     "Close the contour with a disc of this radius before step 4");
-  stereo_tip_detect_cmd->add_flag("--no-image-second-point", no_image_second,
-                                  "The second point from the depth region only (no step 5c)");
+  stereo_tip_detect_cmd->add_flag(
+      "--image-second-point", so.second_point_from_image,
+      "Step 5c: the image's second point where the region's fails check i");
   stereo_tip_detect_cmd->add_option("--bit-end-edge-fraction", so.bit_end.edge_fraction,
                                     "Step 5c: an edge's least slope, of the profile's strongest");
   stereo_tip_detect_cmd->add_flag("--second-point-by-length", so.second_point_by_length,
@@ -602,7 +602,6 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       so.levelset = with_levelset;
       so.extend_bit = !no_extension;
       so.centre_line_axis = !longest_line;
-      so.second_point_from_image = !no_image_second;
       so.disparity.three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);
     }

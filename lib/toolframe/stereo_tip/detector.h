@@ -94,9 +94,9 @@ struct DetectorOptions {
   // When the largest ratio's location is not a plausible bit length away (sanity check i), the
   // next local maximum of the ratio (above the threshold) that is.
   bool second_point_by_length = false;
-  // Step 5c: the second point where the bit's cross-section widens in the grey image
-  // (BitEndFromImage), the depth region's kept when none is seen.
-  bool second_point_from_image = true;
+  // Step 5c (off: measured, docs/stereo-tip.md): where the depth region's second point fails
+  // check i, the grey image's (BitEndFromImage) when it passes.
+  bool second_point_from_image = false;
   BitEndOptions bit_end;
   // The contour closed (morphologically) by a disc of this radius before the geometry: notches of
   // a thin bit's matched mask would cut its longest inside line short.
