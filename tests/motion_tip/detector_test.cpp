@@ -27,16 +27,22 @@ TEST(MotionTipDetector, DemoSequenceRegressionBounds) {
   for (const Detection& x : d) {
     EXPECT_NE(x.status, Status::kFailed) << x.frame_id << ": " << x.reason;
     EXPECT_FALSE(x.paired_with.empty());
-    EXPECT_LE(x.candidates.size(), 1u);  // robot frames: the strongest only
+    EXPECT_LE(x.candidates.size(), 1u);  // robot frames: the chosen one only
   }
   EXPECT_EQ(d.back().paired_with, d[d.size() - 2].frame_id);  // the last looks back
   const EvalReport r =
       Evaluate(dataset::ReadTruth(data.truth_path()), data.root(), d, EvalOptions{});
-  // Measured on 2026-12-13 (docs/results.md): 17 of 36 strongest candidates within max(5 px, the
-  // tip's radius) (the drill is the detector's hardest tool: its body and bit ridge compete with
-  // the point). The bound leaves three frames of slack: a regression below it fails.
+  // Measured on 2026-12-13 (docs/results.md): 27 of 36 chosen candidates within max(5 px, the
+  // tip's radius) with the distal choice, 17 of 36 with the paper's strongest (the drill's body
+  // and chuck outscore its point). The bounds leave three frames of slack: a regression below
+  // them fails.
   EXPECT_EQ(r.robot_visible, 36);
-  EXPECT_GE(r.robot_hits, 14);
+  EXPECT_GE(r.robot_hits, 24);
+  o.distal_fraction = 0.0;
+  const EvalReport strongest = Evaluate(dataset::ReadTruth(data.truth_path()), data.root(),
+                                        DetectAll(data, o), EvalOptions{});
+  EXPECT_GE(strongest.robot_hits, 14);
+  EXPECT_LT(strongest.robot_hits, r.robot_hits);
 }
 
 TEST(MotionTipDetector, ThreadCountDoesNotChangeTheResult) {

@@ -14,6 +14,8 @@
 #include "toolframe/dataset/dataset.h"
 #include "toolframe/dataset/truth.h"
 #include "toolframe/dataset/validate.h"
+#include "toolframe/render/mesh.h"
+#include "toolframe/synth/scene_parts.h"
 
 namespace toolframe::synth {
 namespace {
@@ -81,6 +83,23 @@ TEST(SynthMotionTip, TruthHoldsThroughTheLoaderForTheDrillAndAMesh) {
     validate.progress = false;
     EXPECT_TRUE(dataset::ValidateDataset(out, validate).ok()) << tool;
   }
+}
+
+// A mesh tool's tip is the centre of its far end: for a bar with a flat end (a hex key's face, a
+// hammer's head) the face's centre, not whichever corner comes first in the file, and the end's
+// half-extent is the corners' distance from it.
+TEST(SynthMotionTip, AMeshToolsTipIsTheCentreOfItsFarEnd) {
+  const render::TriangleMesh bar = render::MakeBox({0.2, 0.03, 0.02});  // centred, long along x
+  const internal::HeldTool held = internal::MeshTool(bar, false);
+  const Eigen::Vector3d tip = held.tool_from_tip.translation;
+  // Exact geometry up to float rounding of the mesh (1e-6 m).
+  EXPECT_NEAR(std::abs(tip.x()), 0.1, 1e-6);
+  EXPECT_NEAR(tip.y(), 0.0, 1e-6);
+  EXPECT_NEAR(tip.z(), 0.0, 1e-6);
+  EXPECT_NEAR(held.end_radius_m, std::hypot(0.015, 0.01), 1e-6);
+  // The end face's triangles are the tip part although their corners are 1.8 cm from its centre
+  // (beyond the 1.5 cm radius): the triangle, not its vertices, is within it.
+  EXPECT_FALSE(held.tip_part.indices.empty());
 }
 
 TEST(SynthMotionTip, DemonstrationsMoveTheTipInAPlaneWithoutAHandPose) {

@@ -338,6 +338,12 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   motion_tip_detect_cmd->add_flag("--speed-votes", mo.interest.speed_votes,
                                   "Interest operator: votes carry the edge's residual speed");
   motion_tip_detect_cmd->add_option(
+      "--distal-fraction", mo.distal_fraction,
+      "Robot frames: the candidate farthest from the hand among those this share as strong "
+      "as the strongest (0: the strongest)");
+  motion_tip_detect_cmd->add_option("--distal-tie-px", mo.distal_tie_px,
+                                    "Distances from the hand this near the farthest are a tie");
+  motion_tip_detect_cmd->add_option(
       "--hand-exclusion-m", mo.hand_exclusion_radius_m,
       "Drop robot-frame candidates in this sphere around the hand (0: off)");
   motion_tip_detect_cmd->add_option(

@@ -105,8 +105,9 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     const bool exclude =
         !frame.demonstration && frame.has_hand_pose && o.hand_exclusion_radius_m > 0;
     const int keep = frame.demonstration ? o.demonstration_candidates : o.robot_candidates;
-    d.candidates =
-        InterestPoints(motions, weights, a.size(), o.interest, exclude ? keep + 200 : keep);
+    const bool distal = !frame.demonstration && frame.has_hand_pose && o.distal_fraction > 0;
+    d.candidates = InterestPoints(motions, weights, a.size(), o.interest,
+                                  exclude || distal ? keep + 200 : keep);
     const bool any_before_exclusion = !d.candidates.empty();
     if (exclude) {
       // The capsule's image: a candidate is inside when its ray passes within the radius of the
@@ -115,8 +116,10 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
       const Eigen::Vector3d p0 = frame.camera_from_hand * o.hand_exclusion_from_m;
       const Eigen::Vector3d p1 = frame.camera_from_hand * o.hand_exclusion_to_m;
       std::vector<Candidate> kept;
+      // With the distal choice the whole pool is kept here, cut to `keep` after it.
+      const int pool = o.distal_fraction > 0 ? keep + 200 : keep;
       for (const Candidate& k : d.candidates) {
-        if (static_cast<int>(kept.size()) >= keep) break;
+        if (static_cast<int>(kept.size()) >= pool) break;
         const std::optional<Eigen::Vector2d> n = cam.NormalizedFromPixel(k.px);
         if (!n) continue;
         const Eigen::Vector3d ray = Eigen::Vector3d(n->x(), n->y(), 1).normalized();
@@ -131,6 +134,34 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
       }
       d.candidates = kept;
     }
+    if (distal && !d.candidates.empty()) {
+      // toolframe's distal choice (docs/motion-tip.md): of the candidates at least
+      // `distal_fraction` as strong as the strongest, the one farthest in the image from the
+      // hand's origin goes first (the tip is the tool's point farthest from the hand's centre of
+      // rotation, paper 2 sec. III-A).
+      const Eigen::Vector3d hand = frame.camera_from_hand.translation;
+      if (hand.z() > 0) {
+        const Eigen::Vector2d hand_px = CameraOf(data, frame).Project(hand);
+        const double floor = o.distal_fraction * d.candidates.front().response;
+        double farthest = 0.0;
+        for (const Candidate& c : d.candidates)
+          if (c.response >= floor) farthest = std::max(farthest, (c.px - hand_px).norm());
+        // Within `distal_tie_px` of the farthest distance is a tie (positions are that
+        // uncertain): the strongest of those (the list is strongest first).
+        std::size_t best = 0;
+        for (std::size_t i = 0; i < d.candidates.size(); ++i) {
+          const Candidate& c = d.candidates[i];
+          if (c.response >= floor && (c.px - hand_px).norm() >= farthest - o.distal_tie_px) {
+            best = i;
+            break;
+          }
+        }
+        std::rotate(d.candidates.begin(), d.candidates.begin() + static_cast<std::ptrdiff_t>(best),
+                    d.candidates.begin() + static_cast<std::ptrdiff_t>(best) + 1);
+      }
+    }
+    if (static_cast<int>(d.candidates.size()) > keep)
+      d.candidates.resize(static_cast<std::size_t>(keep));
     t2 = Clock::now();
     d.times.interest = Ms(t, t2);
     if (d.candidates.empty()) {
@@ -202,6 +233,8 @@ std::string DetectorOptions::Problem() const {
   if (interest.scales < 1 || interest.scales > 20) return "--scales: must be in 1..20";
   if (robot_candidates < 1 || demonstration_candidates < 1) return "--candidates: must be >= 1";
   if (threads < 0) return "--threads: must be >= 0";
+  if (!(distal_fraction >= 0 && distal_fraction <= 1)) return "--distal-fraction: must be in 0..1";
+  if (!(distal_tie_px >= 0)) return "--distal-tie-px: must be >= 0";
   if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
       !hand_exclusion_to_m.allFinite())
     return "--hand-exclusion-m: must be >= 0";

@@ -69,7 +69,12 @@ struct DetectorOptions {
   Eigen::Vector3d hand_exclusion_from_m = Eigen::Vector3d(0, 0, -0.2);
   Eigen::Vector3d hand_exclusion_to_m = Eigen::Vector3d(0, 0, 0.04);
   double hand_exclusion_radius_m = 0.08;
-  int robot_candidates = 1;           // per frame with a hand pose (the strongest)
+  // Robot frames: of the candidates at least this share of the strongest's response, the one
+  // farthest in the image from the hand's origin first (0: the strongest, the paper's choice).
+  // Distances within distal_tie_px of the farthest are a tie, won by the strongest.
+  double distal_fraction = 0.1;
+  double distal_tie_px = 3.0;
+  int robot_candidates = 1;           // per frame with a hand pose (the first)
   int demonstration_candidates = 10;  // per demonstration frame (paper 2, sec. IV)
   int threads = 0;                    // workers over frames; 0: hardware concurrency
   std::string debug_dir;              // non-empty: each frame's motion-weighted edge map (PNG)
@@ -100,7 +105,7 @@ struct Detection {
   Status status = Status::kFailed;
   std::string reason;
   std::string paired_with;            // the frame the motion was measured against
-  std::vector<Candidate> candidates;  // strongest first
+  std::vector<Candidate> candidates;  // the chosen first, then strongest first
   int edges = 0;                      // edge pixels matched
   int moving_edges = 0;               // of those, outside the global model (weight > 3)
   // The global affine motion, px per frame: v = A (u, v, 1)^T, row-major 2x3.

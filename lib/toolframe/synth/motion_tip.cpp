@@ -214,7 +214,8 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       const Eigen::Vector3d tip = camera_from_tip.translation;
       const Eigen::Vector2d px(k.fx_px * tip.x() / tip.z() + k.cx_px,
                                k.fy_px * tip.y() / tip.z() + k.cy_px);
-      const bool visible = TipSeen(view, px, tip.z(), kLabelTip);
+      const bool visible =
+          TipSeen(view, px, tip.z(), kLabelTip, std::max(0.005, held.end_radius_m));
       ApplySensorEffects(effects, k.width_px, k.height_px, &view.rgb, random);
       const std::string id = Id("", index, 5);
       const std::string image_file = "images/" + id + "." + options.image_format;

@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -191,7 +193,7 @@ void WriteLabels(const fs::path& path, const std::vector<std::uint16_t>& labels,
 }
 
 bool TipSeen(const render::RenderedView& view, const Eigen::Vector2d& px, double tip_z,
-             std::uint16_t tip_label) {
+             std::uint16_t tip_label, double depth_tolerance_m) {
   for (int dy = -2; dy <= 2; ++dy) {
     for (int dx = -2; dx <= 2; ++dx) {
       const int x = static_cast<int>(std::lround(px.x())) + dx;
@@ -199,7 +201,8 @@ bool TipSeen(const render::RenderedView& view, const Eigen::Vector2d& px, double
       if (x < 0 || y < 0 || x >= view.width || y >= view.height) continue;
       const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(view.width) +
                             static_cast<std::size_t>(x);
-      if (view.labels[i] == tip_label && std::abs(view.depth_m[i] - tip_z) < 0.005) return true;
+      if (view.labels[i] == tip_label && std::abs(view.depth_m[i] - tip_z) < depth_tolerance_m)
+        return true;
     }
   }
   return false;
@@ -297,16 +300,54 @@ void WriteManifestAndTruth(const fs::path& temp, const nlohmann::ordered_json& m
 namespace {
 
 // The triangles with a vertex within `radius` of `tip` (always the tip's own) and the rest.
+// The point of the triangle (a, b, c) closest to p (Ericson, Real-Time Collision Detection,
+// 5.1.5).
+Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double sum = va + vb + vc;
+  if (!(std::abs(sum) > 0)) return a;  // degenerate
+  return a + ab * (vb / sum) + ac * (vc / sum);
+}
+
+// The point of the mesh's surface closest to p.
+Eigen::Vector3d ClosestOnMesh(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
+  Eigen::Vector3d best = p;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const Eigen::Vector3d q = ClosestOnTriangle(p, mesh.positions[mesh.indices[t]].cast<double>(),
+                                                mesh.positions[mesh.indices[t + 1]].cast<double>(),
+                                                mesh.positions[mesh.indices[t + 2]].cast<double>());
+    if ((q - p).norm() < best_d) {
+      best_d = (q - p).norm();
+      best = q;
+    }
+  }
+  return best;
+}
+
 void SplitAtTip(const TriangleMesh& mesh, const Eigen::Vector3d& tip, double radius,
                 TriangleMesh* tip_part, TriangleMesh* body) {
   for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
-    double nearest = 1e9;
-    for (int k = 0; k < 3; ++k) {
-      nearest = std::min(
-          nearest,
-          (mesh.positions[mesh.indices[t + static_cast<std::size_t>(k)]].cast<double>() - tip)
-              .norm());
-    }
+    auto vertex = [&](int k) {
+      return mesh.positions[mesh.indices[t + static_cast<std::size_t>(k)]].cast<double>();
+    };
+    const double nearest = (ClosestOnTriangle(tip, vertex(0), vertex(1), vertex(2)) - tip).norm();
     TriangleMesh& part = nearest < radius ? *tip_part : *body;
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t v = mesh.indices[t + static_cast<std::size_t>(k)];
@@ -339,7 +380,7 @@ HeldTool HoldAlong(const TriangleMesh& mesh, const Eigen::Vector3d& tip, const E
 }  // namespace
 
 // A workshop mesh held along its longest side: the grasp 35 % of the length from the handle end,
-// the tip the vertex farthest towards the other end (the thinner end, or the head of a hammer);
+// the tip the centre of the far end (the thinner end, or the head of a hammer);
 // triangles with a vertex within 1.5 cm of the tip are its part (the tip's own triangles always).
 HeldTool MeshTool(const TriangleMesh& mesh, bool tip_at_thick_end) {
   const Eigen::AlignedBox3f box = mesh.Bounds();
@@ -359,15 +400,32 @@ HeldTool MeshTool(const TriangleMesh& mesh, bool tip_at_thick_end) {
   const double sign = ((thick_hi < thick_lo) != tip_at_thick_end) ? 1.0 : -1.0;
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
   a[axis] = sign;
-  std::size_t tip_index = 0;
-  for (std::size_t i = 1; i < mesh.positions.size(); ++i) {
-    if (sign * mesh.positions[i][axis] > sign * mesh.positions[tip_index][axis]) tip_index = i;
+  // The far end's centre: the surface point closest to the centroid of the vertices within 1 mm
+  // of the farthest extent along the axis. A point is one vertex; a flat or rounded end (a
+  // hammer's head, a hex key's face, a blade's edge) has many tied vertices, of which the first
+  // in the file would be an arbitrary corner.
+  float extreme = -std::numeric_limits<float>::infinity();
+  for (const Eigen::Vector3f& p : mesh.positions)
+    extreme = std::max(extreme, static_cast<float>(sign) * p[axis]);
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();
+  int tied = 0;
+  for (const Eigen::Vector3f& p : mesh.positions) {
+    if (static_cast<float>(sign) * p[axis] < extreme - 0.001f) continue;
+    tip += p.cast<double>();
+    ++tied;
   }
-  const Eigen::Vector3d tip = mesh.positions[tip_index].cast<double>();
+  const Eigen::Vector3d centroid = tip / tied;
+  tip = ClosestOnMesh(mesh, centroid);
+  double end_radius = 0.0;
+  for (const Eigen::Vector3f& p : mesh.positions)
+    if (static_cast<float>(sign) * p[axis] >= extreme - 0.001f)
+      end_radius = std::max(end_radius, (p.cast<double>() - tip).norm());
   const Eigen::Vector3d centre = box.center().cast<double>();
   const double length = box.sizes()[axis];
   const Eigen::Vector3d grasp = centre - a * (0.15 * length);
-  return HoldAlong(mesh, tip, a, grasp);
+  HeldTool held = HoldAlong(mesh, tip, a, grasp);
+  held.end_radius_m = end_radius;
+  return held;
 }
 
 HeldTool DrillTool(double bit_length_m, double bit_diameter_m) {

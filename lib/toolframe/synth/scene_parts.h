@@ -46,13 +46,17 @@ struct HeldTool {
   Rigid3 tool_from_tip;       // origin at the tip, z along the tool out of the tip
   double tip_length_m = 0.0;  // the tip part's length and diameter for the truth; 0: unknown
   double tip_diameter_m = 0.0;
+  // A flat or rounded far end's half-extent around the tip (MeshTool; 0 for a point): its centre
+  // counts as seen when the end is seen within this depth of it (TipSeen).
+  double end_radius_m = 0.0;
 };
 // hand_from_tool for a grasp turned by `angle` about the grasp axis and shifted by `jitter`.
 Rigid3 HandFromTool(const HeldTool& tool, double angle_rad, const Eigen::Vector3d& jitter_m);
 // The procedural drill (pistol grip, the bit its tip part).
 HeldTool DrillTool(double bit_length_m, double bit_diameter_m);
-// A mesh held along its longest side with the tip found automatically: the vertex farthest
-// towards the thinner end (or, with `tip_at_thick_end`, the thicker one: a hammer's head).
+// A mesh held along its longest side with the tip found automatically: the centre of the end
+// towards the thinner side (or, with `tip_at_thick_end`, the thicker one: a hammer's head), the
+// surface point nearest the centroid of the vertices within 1 mm of its farthest extent.
 HeldTool MeshTool(const render::TriangleMesh& mesh, bool tip_at_thick_end);
 // A mesh with its tip and tool axis (pointing out of the tip) given in the mesh frame: held on the
 // axis 65 % of the mesh's extent behind the tip. Throws std::invalid_argument when the tip lies
@@ -85,9 +89,10 @@ void WriteImage(const std::filesystem::path& path, const std::vector<std::uint8_
 void WriteLabels(const std::filesystem::path& path, const std::vector<std::uint16_t>& labels,
                  int width, int height);
 // Whether the tip is seen in a view: some pixel within 2 px of its projection carries
-// `tip_label` with a depth within 5 mm of the tip's (not hidden behind something else).
+// `tip_label` with a depth within `depth_tolerance_m` (5 mm; a wide end's radius) of the tip's
+// (not hidden behind something else).
 bool TipSeen(const render::RenderedView& view, const Eigen::Vector2d& px, double tip_z,
-             std::uint16_t tip_label);
+             std::uint16_t tip_label, double depth_tolerance_m = 0.005);
 
 // "g0007": `prefix` and `number` zero-padded to `digits`.
 std::string Id(const std::string& prefix, int number, int digits);
