@@ -23,11 +23,12 @@ TEST(Detector, DemoDatasetRegressionBounds) {
   ASSERT_EQ(d.size(), 20u);
   const EvalReport r = Evaluate(dataset::ReadTruth(data.truth_path()), d, EvalOptions{});
   // Measured on 2026-12-13 (docs/results.md): 14 of 17 visible tips found within 10 mm and 10
-  // degrees (10 before the bit extension), no false positive of 3, median tip error 2.6 mm. The
-  // bounds leave a frame of slack so that a harmless change passes and a regression does not.
+  // degrees (10 before the bit extension), no false positive of 3, median tip error 1.9 mm (2.6
+  // before the surface-to-axis shift). The bounds leave a frame (and 1 mm) of slack so that a
+  // harmless change passes and a regression does not.
   EXPECT_GE(r.counts.at("success"), 13);
   EXPECT_LE(r.counts.at("false positive"), 1);
-  EXPECT_LT(r.tip_error_mm_success.median, 4.0);
+  EXPECT_LT(r.tip_error_mm_success.median, 3.0);
   for (const Detection& x : d) {
     EXPECT_NE(x.status, Status::kFailed) << x.frame_id << ": " << x.reason;
     if (x.status == Status::kFound) {
@@ -62,6 +63,28 @@ TEST(Detector, TheWidthCheckRejectsWhatIsWiderThanTheBitsDiameterAllows) {
     EXPECT_EQ(b[i].status, c[i].status) << b[i].frame_id;
   }
   EXPECT_GT(wide, 10);
+}
+
+// Step 6's surface-to-axis shift moves each 3D point along its own ray, by the set share of the
+// dataset's bit radius in depth, and nothing else (the demo's rig is rectified, so its rectified
+// frame is the camera's).
+TEST(Detector, TheSurfaceToAxisShiftMovesThePointsAlongTheirRays) {
+  const dataset::Dataset data = dataset::Dataset::Open(Demo());
+  DetectorOptions off;
+  off.surface_to_axis_radii = 0.0;
+  const std::vector<Detection> a = DetectAll(data, off), b = DetectAll(data, DetectorOptions{});
+  ASSERT_EQ(a.size(), b.size());
+  const double offset = DetectorOptions{}.surface_to_axis_radii * 0.5 *
+                        *data.manifest().frames.front().tool.tip_diameter_m;
+  int compared = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!a[i].has_3d || !b[i].has_3d) continue;
+    ++compared;
+    const Eigen::Vector3d& p = a[i].tip_in_camera;
+    // Double rounding only (1e-9 m).
+    EXPECT_LT((b[i].tip_in_camera - p * (p.z() + offset) / p.z()).norm(), 1e-9) << a[i].frame_id;
+  }
+  EXPECT_GE(compared, 14);
 }
 
 TEST(Detector, ThreadsDoNotChangeTheResult) {

@@ -248,6 +248,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "Step 5c: the image's second point where the region's fails check i");
   stereo_tip_detect_cmd->add_option("--bit-end-edge-fraction", so.bit_end.edge_fraction,
                                     "Step 5c: an edge's least slope, of the profile's strongest");
+  stereo_tip_detect_cmd->add_option(
+      "--surface-to-axis-radii", so.surface_to_axis_radii,
+      "Step 6: 3D points moved this many bit radii away (surface to axis)");
   stereo_tip_detect_cmd->add_flag("--second-point-by-length", so.second_point_by_length,
                                   "The next ratio maximum at a plausible bit length, if needed");
   stereo_tip_detect_cmd->add_option("--extension-gap", so.extension.max_gap_steps,

@@ -62,6 +62,7 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"bit_end_edge_fraction", o.bit_end.edge_fraction},
           {"contour_close_px", o.contour_close_px},
           {"depth_from", o.depth_from},
+          {"surface_to_axis_radii", o.surface_to_axis_radii},
           {"bit_length_m", o.bit_length_m},
           {"reprojection_tolerance_px", o.reprojection_tolerance_px},
           {"axis_tolerance_deg", o.axis_tolerance_deg},

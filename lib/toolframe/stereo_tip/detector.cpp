@@ -477,8 +477,18 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     if (!have) throw Failure{Status::kRejected, "no depth along the bit"};
     d.has_3d = true;
     d.measured_length_m = (p_tip - p_second).norm();
-    const Eigen::Vector3d axis_rect = (p_tip - p_second).normalized();
-    d.tip_in_camera = r1.transpose() * p_tip;
+    // The disparity along the bit is its near surface's, not its axis's: the reported points are
+    // moved away along their rays by `surface_to_axis_radii` x the dataset's bit radius. The
+    // checks below compare matched depths and pixels, so they keep the surface points.
+    Eigen::Vector3d tip_axis = p_tip, second_axis = p_second;
+    if (o.surface_to_axis_radii > 0 && frame.tool.tip_diameter_m &&
+        *frame.tool.tip_diameter_m > 0) {
+      const double offset = o.surface_to_axis_radii * 0.5 * *frame.tool.tip_diameter_m;
+      tip_axis *= (p_tip.z() + offset) / p_tip.z();
+      second_axis *= (p_second.z() + offset) / p_second.z();
+    }
+    const Eigen::Vector3d axis_rect = (tip_axis - second_axis).normalized();
+    d.tip_in_camera = r1.transpose() * tip_axis;
     d.axis_in_camera = r1.transpose() * axis_rect;
 
     // Sanity checks (sec. 4.1).
@@ -633,6 +643,8 @@ std::string DetectorOptions::Problem() const {
   if (!(window_bit_lengths > 0.5 && window_bit_lengths < 20))
     return "--window-bit-lengths: in (0.5, 20)";
   if (!(hand_reach_m > 0)) return "--hand-reach-m: must be > 0";
+  if (!(surface_to_axis_radii >= 0 && surface_to_axis_radii <= 2))
+    return "--surface-to-axis-radii: in 0..2";
   if (!(depth_margin_m > 0 && depth_margin_m < 2)) return "--depth-margin-m: in (0, 2)";
   if (!(depth_jump_px > 0)) return "--depth-jump-px: must be > 0";
   if (expand_px < 0 || expand_px > 50) return "--expand-px: in 0..50";

@@ -104,6 +104,9 @@ struct DetectorOptions {
   // 3D: "disparity" (tip and second point through the disparity along the bit, the paper's
   // choice) or "both-images" (the tip and axis found in the right image too, triangulated).
   std::string depth_from = "disparity";
+  // Step 6: both 3D points moved away from the camera by this many bit radii (the dataset's
+  // tip_diameter_m / 2; skipped without one): the matched depth is the bit's near surface's.
+  double surface_to_axis_radii = 0.785;  // pi / 4: a cylinder's visible half, averaged
   // Sanity checks (sec. 4.1): the two points' distance within [2/3, 4/3] of the bit length
   // (from the dataset's tool prior, else this; <= 0: unknown, check skipped); their reprojection
   // onto the right image within these of the tip and axis found there.
