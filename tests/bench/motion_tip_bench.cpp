@@ -42,7 +42,9 @@ void BM_MotionTipFrame(benchmark::State& state) {
     if (o.motion.method == "block") motion_tip::RecheckAgainstModel(ea, eb, g, o.motion, &m);
     const std::vector<double> w = motion_tip::MotionWeights(m, g, o.motion);
     const auto t3 = Clock::now();
-    benchmark::DoNotOptimize(motion_tip::InterestPoints(m, w, a.size(), o.interest, 1));
+    // The pool DetectAll asks for in a robot frame (the hand exclusion and the distal choice
+    // then pick from it).
+    benchmark::DoNotOptimize(motion_tip::InterestPoints(m, w, a.size(), o.interest, 201));
     const auto t4 = Clock::now();
     edges += ms(t0, t1);
     motion += ms(t1, t2);

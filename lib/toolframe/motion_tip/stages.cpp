@@ -398,6 +398,28 @@ std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const Gl
   return w;
 }
 
+namespace {
+
+// cv::GaussianBlur(grid, 5 x 5, sigma 1, BORDER_CONSTANT) evaluated at one pixel.
+double BlurredAt(const cv::Mat1f& grid, int x, int y) {
+  static const cv::Mat kernel = cv::getGaussianKernel(5, 1.0, CV_64F);
+  double sum = 0.0;
+  for (int j = -2; j <= 2; ++j) {
+    const int yy = y + j;
+    if (yy < 0 || yy >= grid.rows) continue;
+    const float* row = grid.ptr<float>(yy);
+    double line = 0.0;
+    for (int i = -2; i <= 2; ++i) {
+      const int xx = x + i;
+      if (xx >= 0 && xx < grid.cols) line += kernel.at<double>(i + 2) * row[xx];
+    }
+    sum += kernel.at<double>(j + 2) * line;
+  }
+  return sum;
+}
+
+}  // namespace
+
 std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
                                       const InterestOptions& options, int max_candidates) {
@@ -451,8 +473,8 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
       }
     }
     cv::GaussianBlur(g, g, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
-    cv::GaussianBlur(ux, ux, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
-    cv::GaussianBlur(uy, uy, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
+    // The apex grids are blurred only where they are read (at candidates): the same 5 x 5
+    // Gaussian, summed at that bin.
     apex_x[static_cast<std::size_t>(s)] = ux;
     apex_y[static_cast<std::size_t>(s)] = uy;
     raw[static_cast<std::size_t>(s)] = g.clone();
@@ -521,8 +543,8 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
         k.response = v;
         // The apex: from the centre by the radius toward the voters' resultant, when the votes
         // come from one side (an end); the centre itself for a closed shape.
-        const Eigen::Vector2d u(apex_x[static_cast<std::size_t>(s)](y, x),
-                                apex_y[static_cast<std::size_t>(s)](y, x));
+        const Eigen::Vector2d u(BlurredAt(apex_x[static_cast<std::size_t>(s)], x, y),
+                                BlurredAt(apex_y[static_cast<std::size_t>(s)], x, y));
         const double total = raw[static_cast<std::size_t>(s)](y, x);
         if (total > 0 && u.norm() > 0.3 * total) k.px = px + k.scale_px * u.normalized();
         found.push_back(k);
