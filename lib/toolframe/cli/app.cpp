@@ -344,6 +344,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "--distal-fraction", mo.distal_fraction,
       "Robot frames: the candidate farthest from the hand among those this share as strong "
       "as the strongest (0: the strongest)");
+  motion_tip_detect_cmd->add_option("--distal-max-global-px", mo.distal_max_global_px,
+                                    "The distal choice only while the global motion is below this");
   motion_tip_detect_cmd->add_option("--distal-tie-px", mo.distal_tie_px,
                                     "Distances from the hand this near the farthest are a tie");
   motion_tip_detect_cmd->add_option(

@@ -105,7 +105,16 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     const bool exclude =
         !frame.demonstration && frame.has_hand_pose && o.hand_exclusion_radius_m > 0;
     const int keep = frame.demonstration ? o.demonstration_candidates : o.robot_candidates;
-    const bool distal = !frame.demonstration && frame.has_hand_pose && o.distal_fraction > 0;
+    // The distal choice assumes a still camera: the background then holds still, and distance
+    // from the hand in the image stands for speed about it. With the global motion moving an
+    // image corner by more than distal_max_global_px, the background moves too (and, with
+    // parallax, votes), so the paper's strongest is kept.
+    double global_px = 0.0;
+    for (const double u : {0.0, static_cast<double>(a.cols)})
+      for (const double v : {0.0, static_cast<double>(a.rows)})
+        global_px = std::max(global_px, (global.affine * Eigen::Vector3d(u, v, 1)).norm());
+    const bool distal = !frame.demonstration && frame.has_hand_pose && o.distal_fraction > 0 &&
+                        global_px <= o.distal_max_global_px;
     d.candidates = InterestPoints(motions, weights, a.size(), o.interest,
                                   exclude || distal ? keep + 200 : keep);
     const bool any_before_exclusion = !d.candidates.empty();
@@ -235,6 +244,7 @@ std::string DetectorOptions::Problem() const {
   if (threads < 0) return "--threads: must be >= 0";
   if (!(distal_fraction >= 0 && distal_fraction <= 1)) return "--distal-fraction: must be in 0..1";
   if (!(distal_tie_px >= 0)) return "--distal-tie-px: must be >= 0";
+  if (!(distal_max_global_px >= 0)) return "--distal-max-global-px: must be >= 0";
   if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
       !hand_exclusion_to_m.allFinite())
     return "--hand-exclusion-m: must be >= 0";

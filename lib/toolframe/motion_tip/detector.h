@@ -74,6 +74,9 @@ struct DetectorOptions {
   // Distances within distal_tie_px of the farthest are a tie, won by the strongest.
   double distal_fraction = 0.1;
   double distal_tie_px = 3.0;
+  // Only with a still camera: the global motion moves no image corner by more than this (px per
+  // frame); otherwise the strongest.
+  double distal_max_global_px = 0.5;
   int robot_candidates = 1;           // per frame with a hand pose (the first)
   int demonstration_candidates = 10;  // per demonstration frame (paper 2, sec. IV)
   int threads = 0;                    // workers over frames; 0: hardware concurrency
