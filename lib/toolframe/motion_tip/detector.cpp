@@ -126,7 +126,7 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
       const Eigen::Vector3d p1 = frame.camera_from_hand * o.hand_exclusion_to_m;
       std::vector<Candidate> kept;
       // With the distal choice the whole pool is kept here, cut to `keep` after it.
-      const int pool = o.distal_fraction > 0 ? keep + 200 : keep;
+      const int pool = distal ? keep + 200 : keep;
       for (const Candidate& k : d.candidates) {
         if (static_cast<int>(kept.size()) >= pool) break;
         const std::optional<Eigen::Vector2d> n = cam.NormalizedFromPixel(k.px);

@@ -299,7 +299,6 @@ void WriteManifestAndTruth(const fs::path& temp, const nlohmann::ordered_json& m
 
 namespace {
 
-// The triangles with a vertex within `radius` of `tip` (always the tip's own) and the rest.
 // The point of the triangle (a, b, c) closest to p (Ericson, Real-Time Collision Detection,
 // 5.1.5).
 Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
@@ -341,6 +340,8 @@ Eigen::Vector3d ClosestOnMesh(const TriangleMesh& mesh, const Eigen::Vector3d& p
   return best;
 }
 
+// The triangles within `radius` of `tip` (their closest point, so a large face around the tip
+// counts although its corners are farther) and the rest.
 void SplitAtTip(const TriangleMesh& mesh, const Eigen::Vector3d& tip, double radius,
                 TriangleMesh* tip_part, TriangleMesh* body) {
   for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
@@ -380,8 +381,8 @@ HeldTool HoldAlong(const TriangleMesh& mesh, const Eigen::Vector3d& tip, const E
 }  // namespace
 
 // A workshop mesh held along its longest side: the grasp 35 % of the length from the handle end,
-// the tip the centre of the far end (the thinner end, or the head of a hammer);
-// triangles with a vertex within 1.5 cm of the tip are its part (the tip's own triangles always).
+// the tip the centre of the far end (the thinner end, or the head of a hammer); the triangles
+// within 1.5 cm of the tip are its part.
 HeldTool MeshTool(const TriangleMesh& mesh, bool tip_at_thick_end) {
   const Eigen::AlignedBox3f box = mesh.Bounds();
   int axis = 0;
