@@ -480,10 +480,10 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     // The disparity along the bit is its near surface's, not its axis's: the reported points are
     // moved away along their rays by `surface_to_axis_radii` x the dataset's bit radius. The
     // checks below compare matched depths and pixels, so they keep the surface points.
+    const double diameter = frame.tool.tip_diameter_m.value_or(0.0);  // 0: not given
     Eigen::Vector3d tip_axis = p_tip, second_axis = p_second;
-    if (o.surface_to_axis_radii > 0 && frame.tool.tip_diameter_m &&
-        *frame.tool.tip_diameter_m > 0) {
-      const double offset = o.surface_to_axis_radii * 0.5 * *frame.tool.tip_diameter_m;
+    if (o.surface_to_axis_radii > 0 && diameter > 0) {
+      const double offset = o.surface_to_axis_radii * 0.5 * diameter;
       tip_axis *= (p_tip.z() + offset) / p_tip.z();
       second_axis *= (p_second.z() + offset) / p_second.z();
     }
@@ -492,26 +492,23 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     d.axis_in_camera = r1.transpose() * axis_rect;
 
     // Sanity checks (sec. 4.1).
-    const double bit = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
     d.checks_passed = true;
-    if (bit > 0 &&
-        (d.measured_length_m < 2.0 / 3.0 * bit || d.measured_length_m > 4.0 / 3.0 * bit)) {
+    if (bit_length > 0 && !plausible(d.measured_length_m)) {
       d.checks_passed = false;
       d.check_reason = "the two points are " + FormatFixed(d.measured_length_m * 1000, 1) +
-                       " mm apart, not within 2/3..4/3 of the " + FormatFixed(bit * 1000, 1) +
-                       " mm bit";
+                       " mm apart, not within 2/3..4/3 of the " +
+                       FormatFixed(bit_length * 1000, 1) + " mm bit";
     }
     // (iv, toolframe's) The bit is thin: the rectangle's width at the tip's depth at most
     // max_width_diameters times the dataset's tip_diameter_m (a drill without a bit has a chuck
     // several times as wide; the matched mask fattens a bit by a few millimetres).
-    if (d.checks_passed && o.max_width_diameters > 0 && frame.tool.tip_diameter_m &&
-        *frame.tool.tip_diameter_m > 0) {
+    if (d.checks_passed && o.max_width_diameters > 0 && diameter > 0) {
       const double width_m = second.width_px * p_tip.z() / f;
-      if (width_m > o.max_width_diameters * *frame.tool.tip_diameter_m) {
+      if (width_m > o.max_width_diameters * diameter) {
         d.checks_passed = false;
         d.check_reason = "the bit is " + FormatFixed(width_m * 1000, 1) + " mm wide, over " +
                          FormatFixed(o.max_width_diameters, 1) + " times its " +
-                         FormatFixed(*frame.tool.tip_diameter_m * 1000, 1) + " mm diameter";
+                         FormatFixed(diameter * 1000, 1) + " mm diameter";
       }
     }
     // (iii, toolframe's) The tip must not be an occlusion boundary: just beyond it along the
