@@ -134,6 +134,22 @@ TEST(ParseManifest, TactileSensorsAndReadings) {
   EXPECT_EQ(Catch(j).pointer(), "/frames/0/tactile/cam");
 }
 
+TEST(ParseManifest, HandShapesAreReadInOrder) {
+  json j = Minimal();
+  j["robot"]["hand_shapes"] = json::parse(R"([
+      {"type": "box", "min_m": [-0.05, -0.04, -0.01], "max_m": [0.05, 0.04, 0.01]},
+      {"type": "capsule", "from_m": [0, 0, -0.2], "to_m": [0, 0, -0.01], "radius_m": 0.035}])");
+  const Manifest m = ParseManifest(j, "dataset.json");
+  ASSERT_EQ(m.hand_shapes.size(), 2u);
+  EXPECT_EQ(m.hand_shapes[0].kind, HandShape::Kind::kBox);
+  EXPECT_EQ(m.hand_shapes[0].a_m, Eigen::Vector3d(-0.05, -0.04, -0.01));
+  EXPECT_EQ(m.hand_shapes[0].b_m, Eigen::Vector3d(0.05, 0.04, 0.01));
+  EXPECT_EQ(m.hand_shapes[1].kind, HandShape::Kind::kCapsule);
+  EXPECT_EQ(m.hand_shapes[1].b_m, Eigen::Vector3d(0, 0, -0.01));
+  EXPECT_EQ(m.hand_shapes[1].radius_m, 0.035);
+  EXPECT_TRUE(ParseManifest(Minimal(), "dataset.json").hand_shapes.empty());
+}
+
 struct BadCase {
   const char* name;
   std::function<void(json&)> edit;
@@ -211,6 +227,23 @@ TEST(ParseManifest, RejectsEachViolationAtItsPointer) {
          j["frames"][0]["target_in_camera"] = {1, 2};
        },
        "/frames/0/target_in_camera", "3 numbers"},
+      {"hand shapes not an array", [](json& j) { j["robot"]["hand_shapes"] = json::object(); },
+       "/robot/hand_shapes", "array"},
+      {"hand shape unknown type",
+       [](json& j) { j["robot"]["hand_shapes"] = json::parse(R"([{"type": "sphere"}])"); },
+       "/robot/hand_shapes/0/type", "unknown hand shape"},
+      {"hand box inverted",
+       [](json& j) {
+         j["robot"]["hand_shapes"] =
+             json::parse(R"([{"type": "box", "min_m": [0, 0, 0], "max_m": [0.1, -0.1, 0.1]}])");
+       },
+       "/robot/hand_shapes/0/max_m", "axis 1"},
+      {"hand capsule zero radius",
+       [](json& j) {
+         j["robot"]["hand_shapes"] = json::parse(
+             R"([{"type": "capsule", "from_m": [0, 0, 0], "to_m": [0, 0, 0.1], "radius_m": 0}])");
+       },
+       "/robot/hand_shapes/0/radius_m", "> 0"},
   };
   for (const BadCase& c : cases) {
     json j = Minimal();

@@ -73,6 +73,65 @@ TEST(MotionTipDetector, MissingImageIsAFailedRecordAndTheRunGoesOn) {
   EXPECT_NE(d[10].status, Status::kFailed);
 }
 
+TEST(MotionTipHand, RayMeetsTheBoxAndTheCapsuleAndMissesBeside) {
+  // The hand 0.5 m in front of the camera, its frame turned 90 degrees about the camera's y: a
+  // ray's test happens in the hand frame, so the rotation is exercised.
+  const Rigid3 camera_from_hand(
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY())),
+      Eigen::Vector3d(0, 0, 0.5));
+  HandModel box;
+  dataset::HandShape b;
+  b.kind = dataset::HandShape::Kind::kBox;
+  b.a_m = {-0.05, -0.04, -0.01};
+  b.b_m = {0.05, 0.04, 0.01};
+  box.shapes = {b};
+  // The box's centre straight ahead: a hit. In the camera frame it spans x in [-0.01, 0.01] at
+  // z = 0.5 (the hand's z is the camera's x, its x the camera's -z): a ray at x = 0.015 / 0.5
+  // misses, and hits with a margin of 1 cm. Exact geometry: the slab test has no tolerance beyond
+  // rounding.
+  EXPECT_TRUE(RayMeetsHand(camera_from_hand, {0, 0, 1}, box));
+  EXPECT_FALSE(RayMeetsHand(camera_from_hand, {0.015 / 0.5, 0, 1}, box));
+  EXPECT_TRUE(RayMeetsHand(camera_from_hand, {0.009 / 0.5, 0.039 / 0.5, 1}, box));
+  EXPECT_FALSE(RayMeetsHand(camera_from_hand, {0, 0, -1}, box));  // behind the camera
+  box.margin_m = 0.01;
+  EXPECT_TRUE(RayMeetsHand(camera_from_hand, {0.015 / 0.5, 0, 1}, box));
+  // A capsule along the hand's z from -0.2 to 0.04 (the camera's x from -0.2 to 0.04 at depth
+  // 0.5), radius 3 cm: a ray 2.5 cm above its middle meets it, 3.5 cm above does not (the ray's
+  // closest approach is 0.035 * 0.5 / 0.5012 = 3.49 cm, beyond 3 cm by far more than the ternary
+  // search's error of ~1e-12), nor one 1 cm past its end cap (0.04 + 0.03 + 0.01).
+  HandModel capsule;
+  dataset::HandShape c;
+  c.a_m = {0, 0, -0.2};
+  c.b_m = {0, 0, 0.04};
+  c.radius_m = 0.03;
+  capsule.shapes = {c};
+  EXPECT_TRUE(RayMeetsHand(camera_from_hand, {-0.08 / 0.5, 0.025 / 0.5, 1}, capsule));
+  EXPECT_FALSE(RayMeetsHand(camera_from_hand, {-0.08 / 0.5, 0.035 / 0.5, 1}, capsule));
+  EXPECT_FALSE(RayMeetsHand(camera_from_hand, {0.08 / 0.5, 0, 1}, capsule));
+  EXPECT_TRUE(RayMeetsHand(camera_from_hand, {0.065 / 0.5, 0, 1}, capsule));
+  EXPECT_FALSE(RayMeetsHand(camera_from_hand, {0, 0, 1}, HandModel{}));
+}
+
+TEST(MotionTipHand, DatasetShapesReplaceTheCapsuleUnlessTheOptionsSayNot) {
+  dataset::Manifest m;
+  DetectorOptions o;
+  HandModel h = HandModelFor(m, o);  // no shapes in the dataset: the options' capsule
+  ASSERT_EQ(h.shapes.size(), 1u);
+  EXPECT_EQ(h.shapes[0].radius_m, o.hand_exclusion_radius_m);
+  EXPECT_EQ(h.margin_m, 0.0);
+  dataset::HandShape b;
+  b.kind = dataset::HandShape::Kind::kBox;
+  b.b_m = {0.1, 0.1, 0.1};
+  m.hand_shapes = {b, b};
+  h = HandModelFor(m, o);
+  EXPECT_EQ(h.shapes.size(), 2u);
+  EXPECT_EQ(h.margin_m, o.hand_shape_margin_m);
+  o.use_dataset_hand_shapes = false;
+  EXPECT_EQ(HandModelFor(m, o).shapes.size(), 1u);
+  o.hand_exclusion_radius_m = 0;
+  EXPECT_TRUE(HandModelFor(m, o).shapes.empty());
+}
+
 TEST(MotionTipRecords, RoundTrip) {
   Detection d;
   d.frame_id = "00007";

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -136,6 +137,46 @@ TEST(MotionTipStages, InterestOperatorFindsTheRoundEndAtItsScale) {
   EXPECT_LT((c[0].px - Eigen::Vector2d(208, 150)).norm(), 4.0) << c[0].px.transpose();
   for (std::size_t i = 1; i < c.size(); ++i) EXPECT_LT(c[i].response, c[0].response / 6);
   for (std::size_t i = 1; i < c.size(); ++i) EXPECT_LE(c[i].response, c[0].response);
+}
+
+TEST(MotionTipStages, ARefusedCandidateSuppressesNothing) {
+  // Two round ends of radius 8 px facing each other: a strong one centred at (200, 150) whose
+  // arc (and apex, (208, 150)) is on its right, and a weaker one centred at (214, 150) whose
+  // arc (apex (206, 150)) is on its left. The apexes are 2 px apart, inside each other's
+  // suppression radius, so without `admit` only the strong one is kept there; when `admit`
+  // refuses it (the robot's hand) the weak one is found, its centre within 3 px (a bin of r / 3
+  // at the 8.5 px scale plus the crossing arcs' votes).
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  auto arc = [&](const Eigen::Vector2d& c, double start, double weight) {
+    for (int k = 0; k <= 25; ++k) {
+      const double t = start + M_PI * k / 25.0;
+      EdgeMotion e;
+      e.px = c + 8 * Eigen::Vector2d(std::cos(t), std::sin(t));
+      e.normal = Eigen::Vector2d(std::cos(t), std::sin(t));
+      edges.push_back(e);
+      w.push_back(weight);
+    }
+  };
+  arc({200, 150}, -M_PI / 2, 20);
+  arc({214, 150}, M_PI / 2, 10);
+  InterestOptions raw;
+  raw.end_power = 0;
+  const auto near_weak = [](const Candidate& c) {
+    return (c.centre_px - Eigen::Vector2d(214, 150)).norm() < 3.0;
+  };
+  const std::vector<Candidate> all = InterestPoints(edges, w, cv::Size(400, 400), raw, 5);
+  ASSERT_FALSE(all.empty());
+  EXPECT_LT((all[0].centre_px - Eigen::Vector2d(200, 150)).norm(), 3.0)
+      << all[0].centre_px.transpose();
+  EXPECT_TRUE(std::none_of(all.begin(), all.end(), near_weak));
+  const auto not_strong = [](const Candidate& c) {
+    return (c.centre_px - Eigen::Vector2d(200, 150)).norm() > 4.0;
+  };
+  const std::vector<Candidate> admitted =
+      InterestPoints(edges, w, cv::Size(400, 400), raw, 5, not_strong);
+  ASSERT_FALSE(admitted.empty());
+  EXPECT_TRUE(near_weak(admitted[0])) << admitted[0].centre_px.transpose();
 }
 
 TEST(MotionTipStages, NoMotionNoCandidate) {

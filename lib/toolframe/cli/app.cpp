@@ -348,9 +348,13 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "The distal choice only while the global motion is below this");
   motion_tip_detect_cmd->add_option("--distal-tie-px", mo.distal_tie_px,
                                     "Distances from the hand this near the farthest are a tie");
-  motion_tip_detect_cmd->add_option(
+  CLI::Option* exclusion_radius_opt = motion_tip_detect_cmd->add_option(
       "--hand-exclusion-m", mo.hand_exclusion_radius_m,
-      "Drop robot-frame candidates in this sphere around the hand (0: off)");
+      "The hand capsule's radius, m: robot-frame candidates on its image are dropped (0: off). "
+      "Any --hand-exclusion-* flag replaces the dataset's robot.hand_shapes");
+  motion_tip_detect_cmd->add_option(
+      "--hand-shape-margin-m", mo.hand_shape_margin_m,
+      "The dataset's robot.hand_shapes grown by this, m (the hand's outline)");
   motion_tip_detect_cmd->add_option(
       "--end-power", mo.interest.end_power,
       "Interest operator: weight of the voters' spread of normals (0: off)");
@@ -620,6 +624,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (from_video_cmd->parsed()) return RunFromVideo(from_video, out, err);
     if (motion_tip_detect_cmd->parsed()) {
       mo.motion.static_gate = !no_static_gate;
+      if (exclusion_radius_opt->count() > 0 || exclusion_from_opt->count() > 0 ||
+          exclusion_to_opt->count() > 0)
+        mo.use_dataset_hand_shapes = false;
       if (exclusion_from_opt->count() > 0)
         mo.hand_exclusion_from_m = {exclusion_from[0], exclusion_from[1], exclusion_from[2]};
       if (exclusion_to_opt->count() > 0)

@@ -152,14 +152,18 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
   eo.estimate_sigma_f = options.em_sigma_f;
   eo.prior.max_distance_m = options.prior_radius_m;
   // The robot's body for the prior (paper 2: near-zero probability inside it): the detector's hand
-  // capsule as spheres along its segment, 2 cm apart.
-  if (options.detector.hand_exclusion_radius_m > 0) {
-    const Eigen::Vector3d a = options.detector.hand_exclusion_from_m;
-    const Eigen::Vector3d b = options.detector.hand_exclusion_to_m;
-    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.02)));
+  // shapes without their margin, a capsule as spheres along its segment 2 cm apart.
+  motion_tip::HandModel hand = motion_tip::HandModelFor(data->manifest(), options.detector);
+  for (const dataset::HandShape& shape : hand.shapes) {
+    if (shape.kind == dataset::HandShape::Kind::kBox) {
+      eo.prior.body_boxes.push_back({shape.a_m, shape.b_m});
+      continue;
+    }
+    const int steps =
+        std::max(1, static_cast<int>(std::ceil((shape.b_m - shape.a_m).norm() / 0.02)));
     for (int k = 0; k <= steps; ++k) {
-      eo.prior.body_spheres.push_back({a + (b - a) * (static_cast<double>(k) / steps),
-                                       options.detector.hand_exclusion_radius_m});
+      eo.prior.body_spheres.push_back(
+          {shape.a_m + (shape.b_m - shape.a_m) * (static_cast<double>(k) / steps), shape.radius_m});
     }
   }
   eo.min_rotation_spread_deg = options.min_rotation_spread_deg;

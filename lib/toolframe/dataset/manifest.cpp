@@ -26,6 +26,32 @@ std::optional<std::string> FindString(const JsonView& parent, const char* key) {
   return std::nullopt;
 }
 
+HandShape ParseHandShape(const JsonView& view) {
+  if (!view.IsObject()) view.Fail("expected an object {\"type\": \"box\" | \"capsule\", ...}");
+  const JsonView type = view.At("type");
+  HandShape shape;
+  if (type.String() == "box") {
+    shape.kind = HandShape::Kind::kBox;
+    shape.a_m = view.At("min_m").Vector3();
+    shape.b_m = view.At("max_m").Vector3();
+    for (int k = 0; k < 3; ++k) {
+      if (!(shape.a_m[k] < shape.b_m[k])) {
+        view.At("max_m").Fail("each coordinate must exceed min_m's (axis " + std::to_string(k) +
+                              ": " + std::to_string(shape.b_m[k]) +
+                              " <= " + std::to_string(shape.a_m[k]) + ")");
+      }
+    }
+  } else if (type.String() == "capsule") {
+    shape.kind = HandShape::Kind::kCapsule;
+    shape.a_m = view.At("from_m").Vector3();
+    shape.b_m = view.At("to_m").Vector3();
+    shape.radius_m = view.At("radius_m").PositiveNumber();
+  } else {
+    type.Fail("unknown hand shape \"" + type.String() + "\" (expected \"box\" or \"capsule\")");
+  }
+  return shape;
+}
+
 void MergeToolPrior(const JsonView& view, ToolPrior* prior) {
   if (!view.IsObject()) view.Fail("expected an object");
   if (const auto v = view.Find("name")) prior->name = v->String();
@@ -300,6 +326,13 @@ Manifest ParseManifest(const nlohmann::json& document, const std::string& file) 
   if (const auto robot = root.Find("robot")) {
     if (const auto v = robot->Find("base_frame")) manifest.base_frame = v->NonEmptyString();
     if (const auto v = robot->Find("hand_frame")) manifest.hand_frame = v->NonEmptyString();
+    if (const auto shapes = robot->Find("hand_shapes")) {
+      if (!shapes->IsArray())
+        shapes->Fail("expected an array of {\"type\": \"box\" | \"capsule\", ...}");
+      for (std::size_t i = 0; i < shapes->Size(); ++i) {
+        manifest.hand_shapes.push_back(ParseHandShape(shapes->At(i)));
+      }
+    }
   }
   if (const auto tool = root.Find("tool")) MergeToolPrior(*tool, &manifest.tool);
 

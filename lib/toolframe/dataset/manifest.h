@@ -66,6 +66,16 @@ struct ToolPrior {
   std::optional<double> tip_diameter_m;
 };
 
+// robot.hand_shapes (toolframe extension): the robot hand's body (palm, fingers, wrist) as simple
+// shapes in the hand frame. Detectors ignore responses on its image, and a tip cannot lie in it.
+struct HandShape {
+  enum class Kind { kCapsule, kBox };
+  Kind kind = Kind::kCapsule;
+  Eigen::Vector3d a_m = Eigen::Vector3d::Zero();  // capsule: the segment's start; box: min corner
+  Eigen::Vector3d b_m = Eigen::Vector3d::Zero();  // capsule: the segment's end; box: max corner
+  double radius_m = 0.0;                          // capsule only
+};
+
 struct Frame {
   std::size_t index = 0;  // position in "frames"
   std::string id;
@@ -95,6 +105,7 @@ struct Manifest {
   std::string description;
   std::string base_frame = "base";
   std::string hand_frame = "hand";
+  std::vector<HandShape> hand_shapes;  // robot.hand_shapes; empty when not given
   ToolPrior tool;
   std::map<std::string, Sensor> sensors;
   std::vector<Frame> frames;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -25,7 +26,8 @@ double Ms(Clock::time_point a, Clock::time_point b) {
 }
 
 Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
-                     const dataset::Frame& partner, bool forward, const DetectorOptions& o) {
+                     const dataset::Frame& partner, bool forward, const DetectorOptions& o,
+                     const HandModel& hand) {
   Detection d;
   d.frame_id = frame.id;
   d.grasp = frame.grasp;
@@ -102,8 +104,7 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     t2 = Clock::now();
     d.times.weighting = Ms(t, t2);
     t = t2;
-    const bool exclude =
-        !frame.demonstration && frame.has_hand_pose && o.hand_exclusion_radius_m > 0;
+    const bool exclude = !frame.demonstration && frame.has_hand_pose && !hand.shapes.empty();
     const int keep = frame.demonstration ? o.demonstration_candidates : o.robot_candidates;
     // The distal choice assumes a still camera: the background then holds still, and distance
     // from the hand in the image stands for speed about it. With the global motion moving an
@@ -115,42 +116,35 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
         global_px = std::max(global_px, (global.affine * Eigen::Vector3d(u, v, 1)).norm());
     const bool distal = !frame.demonstration && frame.has_hand_pose && o.distal_fraction > 0 &&
                         global_px <= o.distal_max_global_px;
-    d.candidates = InterestPoints(motions, weights, a.size(), o.interest,
-                                  exclude || distal ? keep + 200 : keep);
-    const bool any_before_exclusion = !d.candidates.empty();
+    // The robot's own hand (docs/motion-tip.md, stage 6): a candidate whose ray meets one of its
+    // shapes is dropped before the candidates' mutual suppression, so a response on the hand
+    // cannot hide a weaker one beside it (the tip of a short tool).
+    int on_hand = 0;
+    std::function<bool(const Candidate&)> admit;
+    const camera::PinholeCamera& cam = CameraOf(data, frame);
     if (exclude) {
-      // The capsule's image: a candidate is inside when its ray passes within the radius of the
-      // segment (the closest approach of two lines, the segment's parameter clamped).
-      const camera::PinholeCamera& cam = CameraOf(data, frame);
-      const Eigen::Vector3d p0 = frame.camera_from_hand * o.hand_exclusion_from_m;
-      const Eigen::Vector3d p1 = frame.camera_from_hand * o.hand_exclusion_to_m;
-      std::vector<Candidate> kept;
-      // With the distal choice the whole pool is kept here, cut to `keep` after it.
-      const int pool = distal ? keep + 200 : keep;
-      for (const Candidate& k : d.candidates) {
-        if (static_cast<int>(kept.size()) >= pool) break;
+      admit = [&](const Candidate& k) {
         const std::optional<Eigen::Vector2d> n = cam.NormalizedFromPixel(k.px);
-        if (!n) continue;
-        const Eigen::Vector3d ray = Eigen::Vector3d(n->x(), n->y(), 1).normalized();
-        // Sample the segment finely (20 steps): the distance of each point to the ray.
-        double nearest = std::numeric_limits<double>::infinity();
-        for (int s = 0; s <= 20; ++s) {
-          const Eigen::Vector3d q = p0 + (p1 - p0) * (s / 20.0);
-          const double along = std::max(0.0, q.dot(ray));
-          nearest = std::min(nearest, (q - along * ray).norm());
+        if (!n) return false;
+        if (RayMeetsHand(frame.camera_from_hand, Eigen::Vector3d(n->x(), n->y(), 1), hand)) {
+          ++on_hand;
+          return false;
         }
-        if (nearest >= o.hand_exclusion_radius_m) kept.push_back(k);
-      }
-      d.candidates = kept;
+        return true;
+      };
     }
+    // With the distal choice the whole pool is kept here, cut to `keep` after it.
+    d.candidates =
+        InterestPoints(motions, weights, a.size(), o.interest, distal ? keep + 200 : keep, admit);
+    const bool any_before_exclusion = !d.candidates.empty() || on_hand > 0;
     if (distal && !d.candidates.empty()) {
       // toolframe's distal choice (docs/motion-tip.md): of the candidates at least
       // `distal_fraction` as strong as the strongest, the one farthest in the image from the
       // hand's origin goes first (the tip is the tool's point farthest from the hand's centre of
       // rotation, paper 2 sec. III-A).
-      const Eigen::Vector3d hand = frame.camera_from_hand.translation;
-      if (hand.z() > 0) {
-        const Eigen::Vector2d hand_px = CameraOf(data, frame).Project(hand);
+      const Eigen::Vector3d hand_origin = frame.camera_from_hand.translation;
+      if (hand_origin.z() > 0) {
+        const Eigen::Vector2d hand_px = CameraOf(data, frame).Project(hand_origin);
         const double floor = o.distal_fraction * d.candidates.front().response;
         double farthest = 0.0;
         for (const Candidate& c : d.candidates)
@@ -194,6 +188,66 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
 }
 
 }  // namespace
+
+HandModel HandModelFor(const dataset::Manifest& manifest, const DetectorOptions& options) {
+  HandModel hand;
+  if (options.use_dataset_hand_shapes && !manifest.hand_shapes.empty()) {
+    hand.shapes = manifest.hand_shapes;
+    hand.margin_m = options.hand_shape_margin_m;
+  } else if (options.hand_exclusion_radius_m > 0) {
+    dataset::HandShape capsule;
+    capsule.a_m = options.hand_exclusion_from_m;
+    capsule.b_m = options.hand_exclusion_to_m;
+    capsule.radius_m = options.hand_exclusion_radius_m;
+    hand.shapes.push_back(capsule);
+  }
+  return hand;
+}
+
+bool RayMeetsHand(const Rigid3& camera_from_hand, const Eigen::Vector3d& ray_in_camera,
+                  const HandModel& hand) {
+  const Rigid3 hand_from_camera = camera_from_hand.Inverse();
+  const Eigen::Vector3d origin = hand_from_camera.translation;
+  const Eigen::Vector3d dir = (hand_from_camera.rotation * ray_in_camera).normalized();
+  for (const dataset::HandShape& shape : hand.shapes) {
+    if (shape.kind == dataset::HandShape::Kind::kBox) {
+      // Slab test against the box grown by the margin, in front of the camera (t >= 0).
+      double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+      bool meets = true;
+      for (int k = 0; k < 3 && meets; ++k) {
+        const double lo = shape.a_m[k] - hand.margin_m, hi = shape.b_m[k] + hand.margin_m;
+        if (std::abs(dir[k]) < 1e-12) {
+          meets = origin[k] >= lo && origin[k] <= hi;
+        } else {
+          const double ta = (lo - origin[k]) / dir[k], tb = (hi - origin[k]) / dir[k];
+          t0 = std::max(t0, std::min(ta, tb));
+          t1 = std::min(t1, std::max(ta, tb));
+          meets = t0 <= t1;
+        }
+      }
+      if (meets) return true;
+    } else {
+      // The distance from the segment's point at s to the ray (t >= 0) is convex in s (the
+      // distance to a convex set along a line), so a ternary search finds its minimum.
+      auto distance = [&](double sp) {
+        const Eigen::Vector3d q = shape.a_m + (shape.b_m - shape.a_m) * sp - origin;
+        const double along = std::max(0.0, q.dot(dir));
+        return (q - along * dir).norm();
+      };
+      double lo = 0.0, hi = 1.0;
+      for (int it = 0; it < 60; ++it) {
+        const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+        if (distance(m1) < distance(m2)) {
+          hi = m2;
+        } else {
+          lo = m1;
+        }
+      }
+      if (distance(0.5 * (lo + hi)) < shape.radius_m + hand.margin_m) return true;
+    }
+  }
+  return false;
+}
 
 const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame) {
   return data.manifest().SensorOf(frame).type == dataset::SensorType::kStereo
@@ -248,6 +302,7 @@ std::string DetectorOptions::Problem() const {
   if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
       !hand_exclusion_to_m.allFinite())
     return "--hand-exclusion-m: must be >= 0";
+  if (!(hand_shape_margin_m >= 0)) return "--hand-shape-margin-m: must be >= 0";
   return "";
 }
 
@@ -277,6 +332,7 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
       }
     }
   }
+  const HandModel hand = HandModelFor(data.manifest(), options);
   std::vector<Detection> out(frames.size());
   ParallelFor(frames.size(), options.threads, [&](std::size_t i) {
     if (alone[i]) {
@@ -289,7 +345,8 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
       d.reason = "the only frame of its sensor and grasp: no motion to measure";
       return;
     }
-    out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, options);
+    out[i] =
+        DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, options, hand);
   });
   return out;
 }

@@ -69,6 +69,10 @@ struct DetectorOptions {
   Eigen::Vector3d hand_exclusion_from_m = Eigen::Vector3d(0, 0, -0.2);
   Eigen::Vector3d hand_exclusion_to_m = Eigen::Vector3d(0, 0, 0.04);
   double hand_exclusion_radius_m = 0.08;
+  // When the dataset describes the hand (robot.hand_shapes), those shapes, each grown by the
+  // margin (the candidates on the hand's outline), replace the capsule above.
+  bool use_dataset_hand_shapes = true;
+  double hand_shape_margin_m = 0.01;
   // Robot frames: of the candidates at least this share of the strongest's response, the one
   // farthest in the image from the hand's origin first (0: the strongest, the paper's choice).
   // Distances within distal_tie_px of the farthest are a tie, won by the strongest.
@@ -115,6 +119,20 @@ struct Detection {
   std::vector<double> global_affine;
   StageTimesMs times;
 };
+
+// The robot's hand as DetectAll sees it: the dataset's robot.hand_shapes grown by
+// hand_shape_margin_m when given (and use_dataset_hand_shapes), otherwise the options' capsule
+// (none when its radius is 0).
+struct HandModel {
+  std::vector<dataset::HandShape> shapes;  // in the hand frame
+  double margin_m = 0.0;                   // added to every shape
+};
+HandModel HandModelFor(const dataset::Manifest& manifest, const DetectorOptions& options);
+
+// Whether the ray from the camera's centre along `ray_in_camera` (any length, e.g. (x, y, 1)
+// normalised coordinates) meets one of the hand's shapes in front of the camera.
+bool RayMeetsHand(const Rigid3& camera_from_hand, const Eigen::Vector3d& ray_in_camera,
+                  const HandModel& hand);
 
 // The calibration of a frame's camera (a mono sensor's, or a stereo sensor's left camera).
 const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame);

@@ -422,7 +422,8 @@ double BlurredAt(const cv::Mat1f& grid, int x, int y) {
 
 std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
-                                      const InterestOptions& options, int max_candidates) {
+                                      const InterestOptions& options, int max_candidates,
+                                      const std::function<bool(const Candidate&)>& admit) {
   const int n_scales = options.scales;
   std::vector<cv::Mat1f> grids(static_cast<std::size_t>(n_scales));
   std::vector<cv::Mat1f> apex_x(grids.size()), apex_y(grids.size()), raw(grids.size());
@@ -556,6 +557,7 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
   std::vector<Candidate> kept;
   for (const Candidate& c : found) {
     if (static_cast<int>(kept.size()) >= max_candidates) break;
+    if (admit && !admit(c)) continue;
     bool near = false;
     for (const Candidate& k : kept)
       if ((k.px - c.px).norm() < std::max(k.scale_px, c.scale_px)) near = true;

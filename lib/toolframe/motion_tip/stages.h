@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -76,9 +77,11 @@ std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const Gl
 // two circles of radius r it is tangent to); votes are splatted into bins of max(1, r/3) px,
 // blurred by one bin, and divided by r, so that an end of any radius scores the same. Candidates
 // are local maxima over position and scale, strongest first, none within the radius of a
-// stronger one, at most `max_candidates`.
+// stronger one, at most `max_candidates`. With `admit`, a candidate it refuses (the robot's own
+// hand) is dropped before that suppression, so it suppresses nothing.
 std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
-                                      const InterestOptions& options, int max_candidates);
+                                      const InterestOptions& options, int max_candidates,
+                                      const std::function<bool(const Candidate&)>& admit = {});
 
 }  // namespace toolframe::motion_tip

@@ -250,6 +250,12 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       options.name.empty() ? "motion-tip-seed" + std::to_string(options.seed) : options.name,
       "Synthetic mono video of a hand rotating a grasped " + options.tool +
           " (toolframe synth motion-tip, seed " + std::to_string(options.seed) + ").");
+  // The robot hand's body (toolframe's robot.hand_shapes extension): the detector ignores
+  // candidates on its image, and the estimate's prior keeps the tip out of it.
+  nlohmann::ordered_json hand_shapes = nlohmann::ordered_json::array();
+  for (const auto& [lo, hi] : HandBoxes())
+    hand_shapes.push_back({{"type", "box"}, {"min_m", Vector(lo)}, {"max_m", Vector(hi)}});
+  manifest["robot"]["hand_shapes"] = hand_shapes;
   manifest["tool"] = {{"name", options.tool}};
   manifest["sensors"] = {{"camera", {{"type", "mono"}, {"calibration", "calib/camera.yaml"}}}};
   manifest["frames"] = frames;

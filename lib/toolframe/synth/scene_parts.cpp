@@ -76,6 +76,23 @@ TriangleMesh Hand() {
   return m;
 }
 
+std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> HandBoxes() {
+  // The same parts as Hand(), as (centre, size), then as corners.
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> parts = {
+      {{0, 0, 0}, {0.10, 0.09, 0.02}},               // palm
+      {{0, 0, -0.13 + 0.06}, {0.07, 0.07, 0.12}},    // wrist (cylinder r 3.5 cm)
+      {{0.0, -0.036, 0.04}, {0.022, 0.016, 0.06}}};  // thumb
+  for (int i = 0; i < 3; ++i) {
+    const double x = -0.03 + 0.03 * i;
+    parts.push_back({{x, 0.036, 0.045}, {0.02, 0.016, 0.07}});
+    parts.push_back({{x, 0.018, 0.085}, {0.02, 0.03, 0.016}});
+  }
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes;
+  for (const auto& [centre, size] : parts)
+    boxes.push_back({centre - 0.5 * size, centre + 0.5 * size});
+  return boxes;
+}
+
 TriangleMesh HumanHand() {
   TriangleMesh m = render::MakeBox({0.09, 0.085, 0.03});
   render::Paint(&m, {0.80f, 0.60f, 0.48f});

@@ -30,6 +30,9 @@ render::TriangleMesh DrillBit(double length_m, double diameter_m);
 // A gripper hand in its frame H: palm in the z = 0 plane (z out of the palm), wrist along -z,
 // fingers closing around a handle that runs along x at z = 0.045.
 render::TriangleMesh Hand();
+// Hand()'s parts as axis-aligned boxes in H (min, max corners; the wrist's cylinder by its bounding
+// box): what a synthetic dataset writes as robot.hand_shapes.
+std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> HandBoxes();
 // A human demonstrator's hand and forearm (skin and sleeve colours), the same grip as Hand().
 render::TriangleMesh HumanHand();
 // hand_from_drill for a grasp: the handle centre at (0, 0, 0.045) in the hand (plus jitter), the
