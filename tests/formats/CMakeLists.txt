@@ -6,4 +6,6 @@ add_test(NAME toolframe_formats_independent_check
   COMMAND ${TOOLFRAME_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_examples.py $<TARGET_FILE:toolframe>
           ${PROJECT_SOURCE_DIR}/datasets/third_party/contract-samples/tool-single.json
           ${PROJECT_SOURCE_DIR}/docs/export-formats.md)
-set_tests_properties(toolframe_formats_independent_check PROPERTIES LABELS "e2e" TIMEOUT 120)
+# ~170 runs of the binary at ~0.4 s each (loading its ~320 shared libraries): 75 s alone, more
+# beside other tests.
+set_tests_properties(toolframe_formats_independent_check PROPERTIES LABELS "e2e" TIMEOUT 300)
