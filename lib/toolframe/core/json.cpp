@@ -33,24 +33,73 @@ struct DuplicateKeyTracker {
   struct Level {
     bool is_object = false;
     std::set<std::string> keys;
-    std::string current;  // object: last key; array: index of the next element
-    long next_index = 0;
+    std::string current;  // object: the last key
+    long next_index = 0;  // array: the index of the next element (current is next_index - 1)
   };
   std::vector<Level> stack;
   std::string duplicate_pointer;
   std::string duplicate_key;
 
   // Pointer of the container at depth `levels` (the first `levels` entries of the stack).
+  // Built only when a duplicate is found: the parse of a large manifest must not pay for it.
   std::string Pointer(std::size_t levels) const {
     std::string p;
-    for (std::size_t i = 0; i < levels; ++i) p = JsonPointerAppend(p, stack[i].current);
+    for (std::size_t i = 0; i < levels; ++i)
+      p = JsonPointerAppend(
+          p, stack[i].is_object ? stack[i].current : std::to_string(stack[i].next_index - 1));
     return p;
   }
   // A value (scalar or container) starts inside the innermost container.
   void OnValueStart() {
-    if (!stack.empty() && !stack.back().is_object) {
-      stack.back().current = std::to_string(stack.back().next_index++);
+    if (!stack.empty() && !stack.back().is_object) ++stack.back().next_index;
+  }
+};
+
+// The SAX events of a document already known to parse: the tracker above, stopping at the first
+// duplicate.
+struct DuplicateKeySax : DuplicateKeyTracker, nlohmann::json_sax<json> {
+  bool Value() {
+    OnValueStart();
+    return true;
+  }
+  bool null() override { return Value(); }
+  bool boolean(bool) override { return Value(); }
+  bool number_integer(json::number_integer_t) override { return Value(); }
+  bool number_unsigned(json::number_unsigned_t) override { return Value(); }
+  bool number_float(json::number_float_t, const json::string_t&) override { return Value(); }
+  bool string(json::string_t&) override { return Value(); }
+  bool binary(json::binary_t&) override { return Value(); }
+  bool start_object(std::size_t) override {
+    OnValueStart();
+    stack.push_back({true, {}, "", 0});
+    return true;
+  }
+  bool key(json::string_t& key) override {
+    Level& level = stack.back();
+    if (!level.keys.insert(key).second) {
+      const std::string object_pointer = Pointer(stack.size() - 1);
+      duplicate_pointer = object_pointer.empty() ? "/" : object_pointer;
+      duplicate_key = key;
+      return false;  // stop: the first duplicate is the one reported
     }
+    level.current = key;
+    return true;
+  }
+  bool end_object() override {
+    stack.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    OnValueStart();
+    stack.push_back({false, {}, "", 0});
+    return true;
+  }
+  bool end_array() override {
+    stack.pop_back();
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;  // not reached: the DOM pass has already accepted the text
   }
 };
 
@@ -66,44 +115,12 @@ json ParseJsonStrict(std::string_view text, const std::string& file) {
   }
   if (only_space) throw InputError(file, "", "file is empty (expected a JSON document)");
 
-  DuplicateKeyTracker tracker;
-  json::parser_callback_t callback = [&tracker](int /*depth*/, json::parse_event_t event,
-                                                json& parsed) -> bool {
-    if (!tracker.duplicate_pointer.empty() || !tracker.duplicate_key.empty()) return true;
-    switch (event) {
-      case json::parse_event_t::object_start:
-        tracker.OnValueStart();
-        tracker.stack.push_back({true, {}, "", 0});
-        break;
-      case json::parse_event_t::array_start:
-        tracker.OnValueStart();
-        tracker.stack.push_back({false, {}, "", 0});
-        break;
-      case json::parse_event_t::key: {
-        DuplicateKeyTracker::Level& level = tracker.stack.back();
-        const std::string key = parsed.get<std::string>();
-        const std::string object_pointer = tracker.Pointer(tracker.stack.size() - 1);
-        if (!level.keys.insert(key).second) {
-          tracker.duplicate_pointer = object_pointer.empty() ? "/" : object_pointer;
-          tracker.duplicate_key = key;
-        }
-        level.current = key;
-        break;
-      }
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        tracker.stack.pop_back();
-        break;
-      case json::parse_event_t::value:
-        tracker.OnValueStart();
-        break;
-    }
-    return true;
-  };
-
+  // Two passes: the DOM without a parser callback (nlohmann 3.11's callback parser scans the
+  // parent container at every object's end, quadratic in a manifest's frames: 2.4 s for 10^5
+  // frames), then a SAX pass that only tracks keys for duplicates.
   json document;
   try {
-    document = json::parse(text.begin(), text.end(), callback, /*allow_exceptions=*/true,
+    document = json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/true,
                            /*ignore_comments=*/false);
   } catch (const json::exception& e) {
     // parse_error: "[json.exception.parse_error.101] parse error at line 3, column 5: ...";
@@ -113,6 +130,9 @@ json ParseJsonStrict(std::string_view text, const std::string& file) {
     if (pos != std::string::npos) what = what.substr(pos + 2);
     throw InputError(file, "", "invalid JSON: " + what);
   }
+  DuplicateKeySax tracker;
+  json::sax_parse(text.begin(), text.end(), &tracker, nlohmann::detail::input_format_t::json,
+                  /*strict=*/true, /*ignore_comments=*/false);
   if (!tracker.duplicate_key.empty()) {
     throw InputError(file, tracker.duplicate_pointer == "/" ? "" : tracker.duplicate_pointer,
                      "duplicate key \"" + tracker.duplicate_key + "\" in an object");
@@ -222,7 +242,14 @@ std::vector<double> JsonView::Numbers(std::optional<std::size_t> count) const {
   }
   std::vector<double> values;
   values.reserve(node_->size());
-  for (std::size_t i = 0; i < node_->size(); ++i) values.push_back(At(i).Number());
+  // The elements are read directly; a view (file and pointer strings) is built only for the one
+  // that fails, which keeps a manifest's matrices and tactile readings cheap to read.
+  for (std::size_t i = 0; i < node_->size(); ++i) {
+    const json& e = (*node_)[i];
+    const double v = e.is_number() ? e.get<double>() : 0.0;
+    if (!e.is_number() || !std::isfinite(v)) At(i).Number();  // throws with the element's pointer
+    values.push_back(v);
+  }
   return values;
 }
 
