@@ -50,3 +50,7 @@ toolframe_warnings(toolframe_articulation_normals_compare)
 
 add_executable(toolframe_control_bench control_bench.cpp)
 target_link_libraries(toolframe_control_bench PRIVATE toolframe::control benchmark::benchmark)
+add_executable(toolframe_tactile_bench tactile_bench.cpp)
+target_link_libraries(toolframe_tactile_bench PRIVATE toolframe::tactile toolframe::control
+  toolframe::dataset benchmark::benchmark)
+toolframe_warnings(toolframe_tactile_bench)

@@ -1,6 +1,6 @@
 toolframe_add_test(toolframe_cli_test
-  SOURCES cli_test.cpp bad_input_test.cpp formats_cli_test.cpp stereo_tip_cli_test.cpp motion_tip_cli_test.cpp flap_cli_test.cpp flap_cli_test.cpp
-  DEPS toolframe::cli toolframe::formats toolframe::tool opencv_imgcodecs opencv_imgproc opencv_videoio nlohmann_json::nlohmann_json)
+  SOURCES cli_test.cpp bad_input_test.cpp formats_cli_test.cpp stereo_tip_cli_test.cpp motion_tip_cli_test.cpp flap_cli_test.cpp tactile_cli_test.cpp
+  DEPS toolframe::cli toolframe::formats toolframe::tool toolframe::tactile toolframe::control opencv_imgcodecs opencv_imgproc opencv_videoio nlohmann_json::nlohmann_json)
 
 # End to end: the real binary on the embedded default dataset, and on a bad one (exit code 2).
 add_test(NAME toolframe_e2e_default_dataset

@@ -1,4 +1,5 @@
-toolframe_add_test(toolframe_control_test SOURCES control_test.cpp DEPS toolframe::control)
+toolframe_add_test(toolframe_control_test SOURCES control_test.cpp tactile_control_test.cpp
+  DEPS toolframe::control)
 if(NOT TOOLFRAME_CONTROL_ONLY)
   # The runtime is embeddable: it builds and passes its tests with Eigen and nlohmann-json only.
   add_test(NAME toolframe_control_only_build

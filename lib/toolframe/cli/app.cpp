@@ -12,6 +12,7 @@
 #include "toolframe/cli/sim_command.h"
 #include "toolframe/cli/stereo_tip_command.h"
 #include "toolframe/cli/synth_command.h"
+#include "toolframe/cli/tactile_command.h"
 #include "toolframe/cli/video_command.h"
 #include "toolframe/core/version.h"
 #include "toolframe/formats/formats.h"
@@ -439,6 +440,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                           "A hit: within max(this, the tip's image radius)");
   eval_mt_cmd->add_flag("--json", eval_mt_options.json, "Print the report as JSON");
   FlapCommands flap_commands(app, *eval_cmd);
+  TactileCommands tactile_commands(app);
   SimCommands sim_commands(app);
   eval_st_cmd->add_option("--tool", eval_options.tool_file, "The fused tool.json, per grasp");
   eval_st_cmd->add_option("--out", eval_options.out_dir, "Folder for eval.json");
@@ -638,6 +640,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     }
     if (eval_mt_cmd->parsed()) return RunEvalMotionTip(eval_mt_options, out, err);
     if (flap_commands.parsed()) return flap_commands.Run(out, err);
+    if (tactile_commands.parsed()) return tactile_commands.Run(out, err);
     if (sim_commands.parsed()) return sim_commands.Run(out, err);
     if (eval_roc_cmd->parsed()) return RunEvalRoc(eval_options, out, err);
     if (pivot_cmd->parsed()) {
