@@ -82,3 +82,11 @@ add_test(NAME toolframe_e2e_sim_drill_stereo_tip
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" stereo-tip --dataset \"$2\" --out \"$1/st\" >/dev/null && \"$0\" sim drill --out \"$1/sim\" --dataset \"$2\" --tools \"$1/st/tool.json\" && grep -q grasps_without_estimate \"$1/sim/report.json\""
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_drill_st ${PROJECT_SOURCE_DIR}/datasets/stereo-drill-demo)
 set_tests_properties(toolframe_e2e_sim_drill_stereo_tip PROPERTIES LABELS "e2e" TIMEOUT 120)
+
+# sim contact: one trial per object (seed 1, the default 25 s) converges on all three objects (a
+# single trial's means are not the 20-trial figures of Table 1, so exit 0 or 1 both count), the
+# traces are written, and a bad option is exit 2 with nothing written.
+add_test(NAME toolframe_e2e_sim_contact
+  COMMAND sh -c "rm -rf \"$1\"; \"$0\" sim contact --out \"$1\" --trials 1; rc=$?; test $rc -le 1 && test -s \"$1/trace-soft-ball.csv\" && test $(grep -c '_trials_without_convergence\": 0' \"$1/report.json\") -eq 3 && ! \"$0\" sim contact --out \"$1-bad\" --trials 0 2>/dev/null && test ! -e \"$1-bad\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_contact)
+set_tests_properties(toolframe_e2e_sim_contact PROPERTIES LABELS "e2e" TIMEOUT 120)

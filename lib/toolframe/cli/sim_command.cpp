@@ -14,6 +14,7 @@
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/dataset/truth.h"
+#include "toolframe/sim/contact.h"
 #include "toolframe/sim/reach.h"
 #include "toolframe/sim/servo.h"
 #include "toolframe/tool/tool_file.h"
@@ -46,6 +47,10 @@ struct SimCommands::State {
   CLI::App* reach = nullptr;
   CLI::App* drill = nullptr;
   CLI::App* servo = nullptr;
+  CLI::App* contact = nullptr;
+  sim::ContactOptions contact_options;
+  int contact_trials = 20;
+  int RunContact(std::ostream& out, std::ostream& err) const;
   sim::ServoOptions servo_options;
   int RunServo(std::ostream& out, std::ostream& err) const;
   std::string out_dir, robots_dir;
@@ -250,6 +255,162 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
                       "The tool file's tip error (sideways)");
   s.servo->add_option("--pixel-noise", s.servo_options.pixel_noise, "Detection noise, px");
   s.servo->add_option("--seed", s.servo_options.seed, "Random seed of the detection noise");
+  s.contact = sim->add_subcommand(
+      "contact",
+      "Paper 4 sec. 4.1 / Table 1: the tactile array keeps a contact at its centre with a given "
+      "pressure on a rigid pen, a foam box and a soft ball");
+  add_out_and_robots(s.contact, "report.json, trace-<object>.csv");
+  s.contact->add_option("--trials", s.contact_trials, "Trials per object (paper 4: 20)")
+      ->capture_default_str();
+  s.contact->add_option("--seed", s.contact_options.seed, "First trial's seed (offsets, noise)")
+      ->capture_default_str();
+  s.contact->add_option("--target-kpa", s.contact_options.target_kpa, "Pressure to keep")
+      ->capture_default_str();
+  s.contact->add_option("--servo-s", s.contact_options.servo_s, "Simulated time after contact")
+      ->capture_default_str();
+  s.contact
+      ->add_option("--steady-s", s.contact_options.steady_s,
+                   "The statistics' window after the response")
+      ->capture_default_str();
+  s.contact
+      ->add_option("--kp-position", s.contact_options.kp_position,
+                   "Eq. (13) gain: COP error to sliding, 1/s")
+      ->capture_default_str();
+  s.contact
+      ->add_option("--kp-pressure", s.contact_options.kp_pressure,
+                   "Eq. (13) gain: pressure error to the normal motion, m/s per kPa")
+      ->capture_default_str();
+  s.contact
+      ->add_option("--ki-pressure", s.contact_options.ki_pressure,
+                   "Eq. (13) gain: the pressure error's integral, m/s per kPa s")
+      ->capture_default_str();
+  s.contact
+      ->add_option("--kd-pressure", s.contact_options.kd_pressure,
+                   "Eq. (13) gain: the pressure error's difference per cycle")
+      ->capture_default_str();
+  s.contact
+      ->add_option("--approach-speed", s.contact_options.approach_speed,
+                   "Speed toward the object before the contact, m/s")
+      ->capture_default_str();
+}
+
+// Paper 4 Table 1 (20 trials, 20 s after convergence, target pressure 1 in the sensor's units):
+// steady-state error and response time per object, the error relative to the target.
+struct TableRow {
+  sim::ContactObject object;
+  double steady_error_rel, std_rel, response_s;
+};
+constexpr TableRow kTable1[] = {{sim::ContactObject::kRigidPen, 0.0032, 0.039, 2.5},
+                                {sim::ContactObject::kFoamBox, 0.0026, 0.039, 2.0},
+                                {sim::ContactObject::kSoftBall, 0.0010, 0.043, 2.0}};
+
+int SimCommands::State::RunContact(std::ostream& out, std::ostream& err) const {
+  if (contact_trials < 1 || contact_trials > 1000) {
+    err << "error: --trials: must be in 1..1000\n";
+    return kExitBadInput;
+  }
+  nlohmann::ordered_json objects = nlohmann::ordered_json::array();
+  nlohmann::ordered_json metrics;
+  bool pass = true;
+  std::vector<std::pair<std::string, sim::ContactResult>> first;
+  struct Aggregate {
+    std::vector<double> error, std, response, cop_error, cop_std, cop_response, max_p;
+    int never = 0, lost = 0;
+  };
+  std::vector<Aggregate> all(std::size(kTable1));
+  try {
+    for (std::size_t k = 0; k < std::size(kTable1); ++k) {
+      for (int trial = 0; trial < contact_trials; ++trial) {
+        sim::ContactOptions o = contact_options;
+        o.robots_dir = robots_dir;
+        o.object = kTable1[k].object;
+        o.seed = contact_options.seed + static_cast<std::uint64_t>(trial);
+        const sim::ContactResult r = sim::RunContact(o);
+        Aggregate& a = all[k];
+        if (trial == 0) first.emplace_back(r.object, r);
+        if (r.contact_time_s < 0 || r.pressure_response_s < 0 || r.window_s <= 0) {
+          ++a.never;
+          continue;
+        }
+        a.error.push_back(std::abs(r.steady_error_kpa) / o.target_kpa);
+        a.std.push_back(r.steady_std_kpa / o.target_kpa);
+        a.response.push_back(r.pressure_response_s);
+        a.cop_error.push_back(
+            std::hypot(r.steady_cop_error_tactel[0], r.steady_cop_error_tactel[1]));
+        a.cop_std.push_back(std::hypot(r.steady_cop_std_tactel[0], r.steady_cop_std_tactel[1]));
+        a.cop_response.push_back(r.position_response_s);
+        a.max_p.push_back(r.max_pressure_kpa / o.target_kpa);
+        a.lost += r.contact_lost_cycles;
+      }
+    }
+  } catch (const std::exception& e) {
+    return Refused(e, err);
+  }
+  if (!MakeOutput(out_dir, err)) return kExitBadInput;
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
+  };
+  for (std::size_t k = 0; k < std::size(kTable1); ++k) {
+    const Aggregate& a = all[k];
+    const std::string name = sim::ContactObjectName(kTable1[k].object);
+    const bool ok = a.never == 0 && mean(a.error) <= kTable1[k].steady_error_rel &&
+                    mean(a.response) <= kTable1[k].response_s;
+    pass = pass && ok;
+    nlohmann::ordered_json m = {
+        {"trials", contact_trials},
+        {"trials_without_convergence", a.never},
+        {"steady_error_rel", mean(a.error)},
+        {"steady_std_rel", mean(a.std)},
+        {"response_s", mean(a.response)},
+        {"cop_steady_error_tactel", mean(a.cop_error)},
+        {"cop_steady_std_tactel", mean(a.cop_std)},
+        {"cop_response_s", mean(a.cop_response)},
+        {"max_pressure_rel",
+         a.max_p.empty() ? 0.0 : *std::max_element(a.max_p.begin(), a.max_p.end())},
+        {"contact_lost_cycles", a.lost},
+        {"paper_steady_error_rel", kTable1[k].steady_error_rel},
+        {"paper_steady_std_rel", kTable1[k].std_rel},
+        {"paper_response_s", kTable1[k].response_s},
+        {"pass", ok}};
+    for (auto it = m.begin(); it != m.end(); ++it) metrics[name + "_" + it.key()] = it.value();
+    objects.push_back({{"object", name}, {"metrics", m}});
+    out << "sim contact " << name << ": steady error " << 100 * mean(a.error) << " % (paper "
+        << 100 * kTable1[k].steady_error_rel << " %), std " << 100 * mean(a.std) << " %, response "
+        << mean(a.response) << " s (paper " << kTable1[k].response_s << " s); COP "
+        << mean(a.cop_error) << " +- " << mean(a.cop_std) << " tactel, " << mean(a.cop_response)
+        << " s; " << a.never << " of " << contact_trials << " trials without convergence"
+        << (ok ? "" : "  [FAIL]") << "\n";
+  }
+  for (const auto& [name, r] : first) {
+    std::ostringstream csv;
+    csv << "time_s,pressure_kpa,smoothed_kpa,cop_x_tactel,cop_y_tactel,force_n,area_tactels\n";
+    for (const sim::ContactSample& t : r.trace)
+      csv << t.time_s << "," << t.pressure_kpa << "," << t.smoothed_kpa << "," << t.cop_x_tactel
+          << "," << t.cop_y_tactel << "," << t.force_n << "," << t.area_tactels << "\n";
+    WriteFileAtomic(fs::path(out_dir) / ("trace-" + name + ".csv"), csv.str());
+  }
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "contact";
+  report["setup"] = {{"arm", "KUKA LWR 4+ (robots/kuka_lwr4.xml)"},
+                     {"sensor",
+                      "16 x 16 tactels at 5 mm (256 MuJoCo spheres), noisy squashed "
+                      "characteristic, bench calibration"},
+                     {"target_kpa", contact_options.target_kpa},
+                     {"servo_s", contact_options.servo_s},
+                     {"steady_s", contact_options.steady_s},
+                     {"trials", contact_trials},
+                     {"seed", contact_options.seed},
+                     {"control_hz", 250},
+                     {"projector", "diag(1, 1, 1, 0, 0, 0)"}};
+  report["metrics"] = metrics;
+  report["objects"] = objects;
+  report["pass"] = pass;
+  WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
+  out << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
+  return pass ? kExitOk : kExitFailed;
 }
 
 int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
@@ -301,13 +462,15 @@ int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
 SimCommands::~SimCommands() = default;
 
 bool SimCommands::parsed() const {
-  return state_->reach->parsed() || state_->drill->parsed() || state_->servo->parsed();
+  return state_->reach->parsed() || state_->drill->parsed() || state_->servo->parsed() ||
+         state_->contact->parsed();
 }
 
 int SimCommands::Run(std::ostream& out, std::ostream& err) {
   const State& s = *state_;
   if (s.drill->parsed()) return s.RunDrill(out, err);
   if (s.servo->parsed()) return s.RunServo(out, err);
+  if (s.contact->parsed()) return s.RunContact(out, err);
   if (!(s.duration_s > 0 && s.duration_s <= 600)) {
     err << "error: --duration-s: must be in (0, 600]\n";
     return kExitBadInput;

@@ -53,7 +53,7 @@ Scene::Scene(const SceneSpec& spec) {
                                        : std::string()) +
                      "<site name=\"tip\" pos=\"" + Vec(tip) + "\" xyaxes=\"" + Vec(r.col(0)) + " " +
                      Vec(r.col(1)) + "\"/></body>";
-  xml.replace(at, marker.size(), tool);
+  xml.replace(at, marker.size(), spec.flange_xml.empty() ? tool : spec.flange_xml);
   std::string world =
       "<site name=\"target\" pos=\"" + Vec(spec.target) + "\" size=\"0.01\" rgba=\"0 0.8 0 1\"/>";
   if (spec.obstacle_radius_m > 0)
@@ -65,6 +65,7 @@ Scene::Scene(const SceneSpec& spec) {
     world += "<geom name=\"block\" type=\"box\" pos=\"" + Vec(c) +
              "\" size=\"0.15 0.15 0.05\" contype=\"1\" conaffinity=\"1\" rgba=\"0.6 0.5 0.3 1\"/>";
   }
+  world += spec.world_xml;
   const std::size_t end = xml.find("</worldbody>");
   if (end == std::string::npos) throw InputError(file.string(), "", "no </worldbody>");
   xml.insert(end, world);

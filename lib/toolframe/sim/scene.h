@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <optional>
+#include <string>
 
 #include "toolframe/control/arm.h"
 
@@ -24,6 +25,10 @@ struct SceneSpec {
   // A block whose top face (at this height, centred under the target) the bit's point touches:
   // the only contact pair of the scene (the tip's 3 mm sphere and the block).
   std::optional<double> block_top_z;
+  // When not empty: the flange's body XML instead of the tool above (sim contact's tactile
+  // array), and more XML for the world body (its objects).
+  std::string flange_xml;
+  std::string world_xml;
 };
 
 // The robots/ folder of the source tree this binary was built from.
