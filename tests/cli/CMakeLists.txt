@@ -90,3 +90,10 @@ add_test(NAME toolframe_e2e_sim_contact
   COMMAND sh -c "rm -rf \"$1\"; \"$0\" sim contact --out \"$1\" --trials 1; rc=$?; test $rc -le 1 && test -s \"$1/trace-soft-ball.csv\" && test $(grep -c '_trials_without_convergence\": 0' \"$1/report.json\") -eq 3 && ! \"$0\" sim contact --out \"$1-bad\" --trials 0 2>/dev/null && test ! -e \"$1-bad\""
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_contact)
 set_tests_properties(toolframe_e2e_sim_contact PROPERTIES LABELS "e2e" TIMEOUT 120)
+
+# sim edge: one cable (seed 1, 10 s after the contact) is followed: exit 0 (imprint kept, within
+# 3 mm of the cable, 80 % of the guided distance), the trace and the cable are written.
+add_test(NAME toolframe_e2e_sim_edge
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim edge --out \"$1\" --trials 1 --duration-s 10 && test -s \"$1/trace.csv\" && test -s \"$1/cable.csv\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_edge)
+set_tests_properties(toolframe_e2e_sim_edge PROPERTIES LABELS "e2e" TIMEOUT 120)

@@ -48,6 +48,10 @@ struct SimCommands::State {
   CLI::App* drill = nullptr;
   CLI::App* servo = nullptr;
   CLI::App* contact = nullptr;
+  CLI::App* edge = nullptr;
+  sim::EdgeOptions edge_options;
+  int edge_trials = 5;
+  int RunEdge(std::ostream& out, std::ostream& err) const;
   sim::ContactOptions contact_options;
   int contact_trials = 20;
   int RunContact(std::ostream& out, std::ostream& err) const;
@@ -272,6 +276,22 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       ->add_option("--steady-s", s.contact_options.steady_s,
                    "The statistics' window after the response")
       ->capture_default_str();
+  s.edge = sim->add_subcommand(
+      "edge",
+      "Paper 4 sec. 4.4: follow a cable of unknown shape with the array, an external guidance "
+      "twist along its y axis, P = diag(1, 1, 1, 0, 0, 1)");
+  add_out_and_robots(s.edge, "report.json, trace.csv, cable.csv");
+  s.edge->add_option("--trials", s.edge_trials, "Cables (each its own shape)")
+      ->capture_default_str();
+  s.edge->add_option("--seed", s.edge_options.seed, "First cable's seed")->capture_default_str();
+  s.edge
+      ->add_option("--guidance-speed", s.edge_options.guidance_speed,
+                   "V_ext along the sensor's y, m/s")
+      ->capture_default_str();
+  s.edge->add_option("--duration-s", s.edge_options.duration_s, "Simulated time after contact")
+      ->capture_default_str();
+  s.edge->add_option("--kp-angle", s.edge_options.kp_angle, "Eq. (13) gain: edge angle to w_z, 1/s")
+      ->capture_default_str();
   s.contact
       ->add_option("--kp-position", s.contact_options.kp_position,
                    "Eq. (13) gain: COP error to sliding, 1/s")
@@ -413,6 +433,109 @@ int SimCommands::State::RunContact(std::ostream& out, std::ostream& err) const {
   return pass ? kExitOk : kExitFailed;
 }
 
+int SimCommands::State::RunEdge(std::ostream& out, std::ostream& err) const {
+  if (edge_trials < 1 || edge_trials > 1000) {
+    err << "error: --trials: must be in 1..1000\n";
+    return kExitBadInput;
+  }
+  std::vector<sim::EdgeResult> results;
+  try {
+    for (int trial = 0; trial < edge_trials; ++trial) {
+      sim::EdgeOptions o = edge_options;
+      o.robots_dir = robots_dir;
+      o.seed = edge_options.seed + static_cast<std::uint64_t>(trial);
+      results.push_back(sim::RunEdge(o));
+    }
+  } catch (const std::exception& e) {
+    return Refused(e, err);
+  }
+  if (!MakeOutput(out_dir, err)) return kExitBadInput;
+  nlohmann::ordered_json trials = nlohmann::ordered_json::array();
+  std::vector<double> mean, p95, worst, angle, travelled;
+  int lost = 0, never = 0;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const sim::EdgeResult& r = results[i];
+    if (r.contact_time_s < 0 || r.trace.empty()) {
+      ++never;
+      continue;
+    }
+    mean.push_back(r.lateral_mean_m);
+    p95.push_back(r.lateral_p95_m);
+    worst.push_back(r.lateral_max_m);
+    angle.push_back(r.angle_mean_deg);
+    travelled.push_back(r.travelled_m);
+    lost += r.contact_lost_cycles;
+    trials.push_back({{"seed", edge_options.seed + i},
+                      {"amplitude_m", r.amplitude_m},
+                      {"wavelength_m", r.wavelength_m},
+                      {"lateral_mean_m", r.lateral_mean_m},
+                      {"lateral_p95_m", r.lateral_p95_m},
+                      {"lateral_max_m", r.lateral_max_m},
+                      {"angle_mean_deg", r.angle_mean_deg},
+                      {"angle_max_deg", r.angle_max_deg},
+                      {"pressure_error_rel", r.pressure_error_rel},
+                      {"pressure_std_rel", r.pressure_std_rel},
+                      {"travelled_m", r.travelled_m},
+                      {"contact_lost_cycles", r.contact_lost_cycles}});
+  }
+  auto avg = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
+  };
+  const double expected =
+      edge_options.guidance_speed * (edge_options.duration_s - edge_options.settle_s);
+  const double worst_all =
+      worst.empty() ? std::nan("") : *std::max_element(worst.begin(), worst.end());
+  // Followed: every trial converged, the imprint never lost after settling, the array's centre
+  // within 3 mm (0.6 tactel) of the cable in 95 % of the cycles (a curved imprint's centre of
+  // pressure lies inside the curve, by about a third of its sagitta over the array: up to ~3 mm
+  // on the tightest cables), and at least 80 % of the guided distance.
+  const bool pass = never == 0 && lost == 0 && !p95.empty() &&
+                    *std::max_element(p95.begin(), p95.end()) <= 0.003 &&
+                    *std::min_element(travelled.begin(), travelled.end()) >= 0.8 * expected;
+  nlohmann::ordered_json metrics = {{"trials", edge_trials},
+                                    {"trials_without_contact", never},
+                                    {"lateral_error_mean_m", avg(mean)},
+                                    {"lateral_error_p95_m", avg(p95)},
+                                    {"lateral_error_max_m", worst_all},
+                                    {"angle_error_mean_deg", avg(angle)},
+                                    {"travelled_mean_m", avg(travelled)},
+                                    {"guided_m", expected},
+                                    {"contact_lost_cycles", lost}};
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "edge";
+  report["setup"] = {
+      {"arm", "KUKA LWR 4+ (robots/kuka_lwr4.xml)"},
+      {"cable", "4 mm thick, a sinusoid of amplitude 1-3 cm and wavelength 20-35 cm"},
+      {"guidance_speed_m_per_s", edge_options.guidance_speed},
+      {"duration_s", edge_options.duration_s},
+      {"settle_s", edge_options.settle_s},
+      {"seed", edge_options.seed},
+      {"projector", "diag(1, 1, 1, 0, 0, 1)"}};
+  report["metrics"] = metrics;
+  report["trials"] = trials;
+  report["pass"] = pass;
+  const sim::EdgeResult& first = results.front();
+  std::ostringstream csv, cable;
+  csv << "time_s,sensor_x_m,sensor_y_m,lateral_error_m,angle_error_deg,pressure_kpa,along_m\n";
+  for (const sim::EdgeSample& t : first.trace)
+    csv << t.time_s << "," << t.sensor_xy.x() << "," << t.sensor_xy.y() << "," << t.lateral_error_m
+        << "," << t.angle_error_deg << "," << t.pressure_kpa << "," << t.along_m << "\n";
+  cable << "x_m,y_m\n";
+  for (const Eigen::Vector2d& c : first.cable) cable << c.x() << "," << c.y() << "\n";
+  WriteFileAtomic(fs::path(out_dir) / "trace.csv", csv.str());
+  WriteFileAtomic(fs::path(out_dir) / "cable.csv", cable.str());
+  WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
+  out << "sim edge: " << edge_trials << " cables, lateral error mean " << 1000 * avg(mean)
+      << " mm, p95 " << 1000 * avg(p95) << " mm, max " << 1000 * worst_all << " mm; angle "
+      << avg(angle) << " deg; travelled " << avg(travelled) << " of " << expected << " m; " << lost
+      << " cycles without contact" << (pass ? "" : "  [FAIL]") << "\n"
+      << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
+  return pass ? kExitOk : kExitFailed;
+}
+
 int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
   nlohmann::ordered_json runs = nlohmann::ordered_json::array();
   std::vector<std::pair<std::string, sim::ServoResult>> results;
@@ -463,7 +586,7 @@ SimCommands::~SimCommands() = default;
 
 bool SimCommands::parsed() const {
   return state_->reach->parsed() || state_->drill->parsed() || state_->servo->parsed() ||
-         state_->contact->parsed();
+         state_->contact->parsed() || state_->edge->parsed();
 }
 
 int SimCommands::Run(std::ostream& out, std::ostream& err) {
@@ -471,6 +594,7 @@ int SimCommands::Run(std::ostream& out, std::ostream& err) {
   if (s.drill->parsed()) return s.RunDrill(out, err);
   if (s.servo->parsed()) return s.RunServo(out, err);
   if (s.contact->parsed()) return s.RunContact(out, err);
+  if (s.edge->parsed()) return s.RunEdge(out, err);
   if (!(s.duration_s > 0 && s.duration_s <= 600)) {
     err << "error: --duration-s: must be in (0, 600]\n";
     return kExitBadInput;

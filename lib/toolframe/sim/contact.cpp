@@ -59,7 +59,26 @@ struct ObjectShape {
   Eigen::Vector3d half = Eigen::Vector3d::Zero();  // box
   // The object's surface stiffness relative to the foam's, in series with it (infinite: rigid).
   double relative_stiffness = std::numeric_limits<double>::infinity();
+  // A cable (sim edge): the polyline's points; `radius` its thickness. Distance() then uses
+  // `near`, the segments near the pad (set by Near()).
+  std::vector<Eigen::Vector3d> polyline;
+  std::vector<int> near;
+  void Near(const Eigen::Vector3d& around, double within) {
+    near.clear();
+    for (std::size_t i = 0; i + 1 < polyline.size(); ++i)
+      if ((polyline[i] - around).norm() < within) near.push_back(static_cast<int>(i));
+  }
   double Distance(const Eigen::Vector3d& q) const {
+    if (!polyline.empty()) {
+      double best = std::numeric_limits<double>::infinity();
+      for (int i : near) {
+        const Eigen::Vector3d a = polyline[static_cast<std::size_t>(i)];
+        const Eigen::Vector3d ab = polyline[static_cast<std::size_t>(i) + 1] - a;
+        const double t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+        best = std::min(best, (q - a - t * ab).norm());
+      }
+      return best - radius;
+    }
     switch (kind) {
       case ContactObject::kSoftBall:
         return (q - centre).norm() - radius;
@@ -107,8 +126,8 @@ ObjectShape ShapeOf(ContactObject o, const Eigen::Vector3d& top, double yaw) {
   return s;
 }
 
-// The foam contact at one instant: on a 1 mm grid over the pad (inside the window where a 4 mm
-// grid finds the object within 2 mm of the plane), the indentation d = -(object's signed distance)
+// The foam contact at one instant: on a 1 mm grid over the pad (where a 4 mm grid finds the
+// object near the plane), the indentation d = -(object's signed distance)
 // gives the pressure k d + c d_dot (k the foam in series with the object's surface, d_dot the
 // pad's speed into the object), >= 0. Returns the points' loads (sensor frame, N) and sets the
 // wrench on the pad (world, about `about`).
@@ -126,19 +145,26 @@ FoamResult FoamContact(const ObjectShape& shape, const control::Pose& base_from_
   const double c = kFoamDamping * k / kFoamStiffness;
   const Eigen::Vector3d z = base_from_sensor.rotation.col(2);  // toward the object
   auto world = [&](double x, double y) { return base_from_sensor * Eigen::Vector3d(x, y, 0); };
-  double x0 = 1, x1 = -1, y0 = 1, y1 = -1;
+  // Coarse 4 mm grid; the 1 mm points within 2 mm of a coarse point that finds the object within
+  // 3 mm (a 1 mm point inside it is at most 2.8 mm from a coarse point, whose distance is then
+  // below the indentation plus 2.8 mm).
+  std::vector<char> fine(84 * 84, 0);
+  bool any = false;
   for (int iy = 0; iy <= 20; ++iy)
     for (int ix = 0; ix <= 20; ++ix) {
-      const double x = -0.04 + 0.004 * ix, y = -0.04 + 0.004 * iy;
-      if (shape.Distance(world(x, y)) < 0.002) {
-        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-      }
+      if (shape.Distance(world(-0.04 + 0.004 * ix, -0.04 + 0.004 * iy)) >= 0.003) continue;
+      any = true;
+      for (int fy = std::max(0, 4 * iy - 2 + 2); fy <= std::min(83, 4 * iy + 2 + 2); ++fy)
+        for (int fx = std::max(0, 4 * ix - 2 + 2); fx <= std::min(83, 4 * ix + 2 + 2); ++fx)
+          fine[static_cast<std::size_t>(fy * 84 + fx)] = 1;
     }
-  if (x0 > x1) return r;
+  if (!any) return r;
   const double speed_in = velocity.dot(z);
   Eigen::Vector3d tangential = velocity - speed_in * z;
-  for (double y = std::max(-0.0415, y0 - 0.004); y <= std::min(0.0415, y1 + 0.004); y += 0.001)
-    for (double x = std::max(-0.0415, x0 - 0.004); x <= std::min(0.0415, x1 + 0.004); x += 0.001) {
+  for (int fy = 0; fy < 84; ++fy)
+    for (int fx = 0; fx < 84; ++fx) {
+      if (!fine[static_cast<std::size_t>(fy * 84 + fx)]) continue;
+      const double x = -0.042 + 0.001 * fx, y = -0.042 + 0.001 * fy;  // 1 mm grid, pad's extent
       const Eigen::Vector3d p = world(x, y);
       const double depth = -shape.Distance(p);
       if (depth <= 0) continue;
@@ -199,6 +225,44 @@ double Std(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - m) * (x - m);
   return v.size() < 2 ? 0 : std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+// The per-step and per-cycle halves of the tactile loop, shared by the scenarios: the foam's
+// wrench on the pad (and its loads, summed per 1 mm point over the cycle), and the cycle's image
+// (the loads averaged over its steps: the sensor integrates over its sampling period; spread by
+// the foam, 1.5 mm, into the tactels; read and calibrated) and features.
+using CycleLoads = std::map<std::pair<int, int>, double>;
+
+void ApplyFoam(const control::SerialArm& arm, const Eigen::VectorXd& q, const Eigen::VectorXd& qv,
+               const control::Pose& hand_from_sensor, const ObjectShape& shape, int pad_body,
+               mjData* d, CycleLoads* cycle_loads) {
+  const control::Pose base_from_sensor = arm.BaseFromPalm(q) * hand_from_sensor;
+  const control::Jacobian j =
+      control::SensorTwistTask(arm, q, hand_from_sensor, control::Twist::Zero()).jacobian;
+  const Eigen::Vector3d velocity = (j * qv).head<3>();
+  const Eigen::Vector3d com(d->xipos[3 * pad_body], d->xipos[3 * pad_body + 1],
+                            d->xipos[3 * pad_body + 2]);
+  const FoamResult foam = FoamContact(shape, base_from_sensor, velocity, com);
+  for (int i = 0; i < 3; ++i) {
+    d->xfrc_applied[6 * pad_body + i] = foam.force[i];
+    d->xfrc_applied[6 * pad_body + 3 + i] = foam.torque[i];
+  }
+  for (const tactile::PointLoad& l : foam.loads)
+    (*cycle_loads)[{static_cast<int>(std::lround(l.position_m.x() * 1000)),
+                    static_cast<int>(std::lround(l.position_m.y() * 1000))}] += l.force_n;
+}
+
+tactile::ArrayFeatures SenseCycle(CycleLoads* cycle_loads, int steps,
+                                  const tactile::ArrayGeometry& g,
+                                  const tactile::ArrayModel& sensor,
+                                  const tactile::ArrayCalibration& cal, std::mt19937* noise) {
+  std::vector<tactile::PointLoad> loads;
+  for (const auto& [key, f] : *cycle_loads)
+    loads.push_back({Eigen::Vector2d(key.first * 0.001, key.second * 0.001), f / steps});
+  cycle_loads->clear();
+  const tactile::Image image =
+      cal.Apply(sensor.Read(tactile::PressureFromLoads(g, loads, 0.0015), noise));
+  return tactile::ExtractFeatures(image, g);
 }
 
 }  // namespace
@@ -271,8 +335,7 @@ ContactResult RunContact(const ContactOptions& o) {
   bool servoing = false;
   double contact_at = 0;
   const double approach_limit_s = 10.0;
-  // The foam's loads per 1 mm grid point (in mm), summed over the cycle's steps.
-  std::map<std::pair<int, int>, double> cycle_loads;
+  CycleLoads cycle_loads;
   for (long step = 0;; ++step) {
     const double t = step * dt;
     if (servoing && t - contact_at > o.servo_s) break;
@@ -280,16 +343,7 @@ ContactResult RunContact(const ContactOptions& o) {
     Eigen::VectorXd q(7), qv(7);
     for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
     if (step % cycle == 0) {
-      // The tactile image (docs/tactile.md): the foam's loads, averaged over the cycle's steps
-      // (the sensor integrates over its sampling period), spread by the foam (1.5 mm) into the
-      // tactels, read and calibrated.
-      std::vector<tactile::PointLoad> loads;
-      for (auto& [key, f] : cycle_loads)
-        loads.push_back({Eigen::Vector2d(key.first * 0.001, key.second * 0.001), f / cycle});
-      cycle_loads.clear();
-      const tactile::Image image =
-          cal.Apply(sensor.Read(tactile::PressureFromLoads(g, loads, 0.0015), &noise));
-      const tactile::ArrayFeatures f = tactile::ExtractFeatures(image, g);
+      const tactile::ArrayFeatures f = SenseCycle(&cycle_loads, cycle, g, sensor, cal, &noise);
       const double smoothed = f.contact ? smooth.Add(f.pressure_kpa) : 0.0;
       control::Twist v = control::Twist::Zero();
       if (!servoing && f.contact && smoothed >= 0.2 * o.target_kpa) {
@@ -323,23 +377,7 @@ ContactResult RunContact(const ContactOptions& o) {
     q_des += q_dot * dt;
     for (int i = 0; i < 7; ++i)
       d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
-    // The foam's wrench on the pad for this step, from the pad's pose and velocity.
-    {
-      const control::Pose base_from_sensor = arm.BaseFromPalm(q) * hand_from_sensor;
-      const control::Jacobian j =
-          control::SensorTwistTask(arm, q, hand_from_sensor, control::Twist::Zero()).jacobian;
-      const Eigen::Vector3d velocity = (j * qv).head<3>();
-      const Eigen::Vector3d com(d->xipos[3 * pad_body], d->xipos[3 * pad_body + 1],
-                                d->xipos[3 * pad_body + 2]);
-      const FoamResult foam = FoamContact(shape, base_from_sensor, velocity, com);
-      for (int i = 0; i < 3; ++i) {
-        d->xfrc_applied[6 * pad_body + i] = foam.force[i];
-        d->xfrc_applied[6 * pad_body + 3 + i] = foam.torque[i];
-      }
-      for (const tactile::PointLoad& l : foam.loads)
-        cycle_loads[{static_cast<int>(std::lround(l.position_m.x() * 1000)),
-                     static_cast<int>(std::lround(l.position_m.y() * 1000))}] += l.force_n;
-    }
+    ApplyFoam(arm, q, qv, hand_from_sensor, shape, pad_body, d, &cycle_loads);
     mj_step(m, d);
   }
   if (!servoing) return r;  // never touched: contact_time_s stays -1
@@ -368,6 +406,187 @@ ContactResult RunContact(const ContactOptions& o) {
   r.steady_cop_error_tactel[1] = Mean(y);
   r.steady_cop_std_tactel[0] = Std(x);
   r.steady_cop_std_tactel[1] = Std(y);
+  return r;
+}
+
+}  // namespace toolframe::sim
+
+namespace toolframe::sim {
+
+EdgeResult RunEdge(const EdgeOptions& o) {
+  if (!(o.target_kpa > 0) || !(o.duration_s > o.settle_s) || !(o.settle_s >= 0) ||
+      !(o.guidance_speed > 0))
+    throw std::invalid_argument(
+        "sim edge: target and guidance speed must be > 0, the duration longer than the settling");
+  const tactile::ArrayGeometry g;
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const control::SerialArm arm = control::KukaLwr4();
+  Eigen::VectorXd q0(7);
+  q0 << -0.6, 0.5, 0.0, -1.5, 0.0, 1.14, 0.0;
+  control::Pose hand_from_sensor;
+  hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
+  // The array levelled to the table first (the experimenter's set-up: sim reach's start tilts it
+  // by 1.6 mrad, which over a line imprint 8 cm long is more than the foam's indentation, so the
+  // imprint's pressure, and its centre along the line, would follow the tilt).
+  for (int it = 0; it < 50; ++it) {
+    const control::Pose s0 = arm.BaseFromPalm(q0) * hand_from_sensor;
+    const Eigen::Vector3d e = s0.rotation.col(2).cross(-Eigen::Vector3d::UnitZ());
+    control::Twist level = control::Twist::Zero();
+    level.tail<3>() = s0.rotation.transpose() * e;
+    const control::Task task = control::SensorTwistTask(arm, q0, hand_from_sensor, level);
+    q0 += control::DampedPseudoInverse(task.jacobian) * task.velocity;
+  }
+  const control::Pose sensor0 = arm.BaseFromPalm(q0) * hand_from_sensor;
+  // The cable: from under the array's centre (5 mm aside at most), its start tangent within 20
+  // degrees of the sensor's y axis, on toward the arm's reachable side (sim reach's direction);
+  // lateral sinusoid of amplitude 1-3 cm and wavelength 20-35 cm, zero slope at the start.
+  Eigen::Vector3d ys = sensor0.rotation.col(1);
+  ys.z() = 0;
+  ys.normalize();
+  const double sign = ys.dot(Eigen::Vector3d(0.25, 0.35, 0)) >= 0 ? 1.0 : -1.0;
+  const double turn = (u(rng) - 0.5) * 40.0 * M_PI / 180.0;
+  const Eigen::Vector3d along = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()) * (sign * ys);
+  const Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(along);
+  EdgeResult r;
+  r.amplitude_m = 0.01 + 0.02 * u(rng);
+  r.wavelength_m = 0.20 + 0.15 * u(rng);
+  const double start_offset = (u(rng) - 0.5) * 0.01;
+  const double radius = 0.004;
+  const Eigen::Vector3d origin =
+      sensor0 * Eigen::Vector3d(0, 0, 0.015 + radius) + start_offset * side - 0.04 * along;
+  ObjectShape cable;
+  cable.kind = ContactObject::kRigidPen;
+  cable.radius = radius;
+  std::vector<double> arc;
+  for (double s = 0; s <= 0.5 + 1e-9; s += 0.005) {
+    // Zero slope at s = 0.04 (under the centre): the sine's phase puts a crest there.
+    const double lateral = r.amplitude_m * (std::cos(2 * M_PI * (s - 0.04) / r.wavelength_m) - 1.0);
+    cable.polyline.push_back(origin + s * along + lateral * side);
+    r.cable.push_back(cable.polyline.back().head<2>());
+    arc.push_back(
+        arc.empty()
+            ? 0.0
+            : arc.back() +
+                  (cable.polyline.back() - cable.polyline[cable.polyline.size() - 2]).norm());
+  }
+  // The cable drawn as capsules (not colliding: FoamContact touches).
+  std::string xml;
+  for (std::size_t i = 0; i + 1 < cable.polyline.size(); ++i)
+    xml += "<geom type=\"capsule\" size=\"" + Num(radius) + "\" fromto=\"" +
+           Vec(cable.polyline[i]) + " " + Vec(cable.polyline[i + 1]) +
+           "\" contype=\"0\" conaffinity=\"0\" rgba=\"0.1 0.1 0.1 1\"/>";
+  SceneSpec spec;
+  spec.robots_dir = o.robots_dir;
+  spec.flange_xml = ArrayXml();
+  spec.world_xml = xml;
+  Scene scene(spec);
+  mjModel* m = scene.model();
+  mjData* d = scene.data();
+  const int pad_body = mj_name2id(m, mjOBJ_BODY, "pad");
+  if (pad_body < 0) throw std::logic_error("sim edge: the scene lacks the pad");
+  for (int i = 0; i < 7; ++i) d->qpos[i] = q0[i];
+  mj_forward(m, d);
+
+  const tactile::ArrayModel sensor(g, static_cast<std::uint32_t>(o.seed * 7919u + 23u));
+  std::mt19937 noise(static_cast<std::uint32_t>(o.seed + 1000));
+  const tactile::ArrayCalibration cal = tactile::CalibrateOnBench(sensor, 1.0, 11, 20, &noise);
+  control::TactileServoOptions so;
+  so.kp = Eigen::Vector4d(o.kp_position, o.kp_position, o.kp_pressure, o.kp_angle);
+  so.projector << 1, 1, 1, 0, 0, 1;  // paper 4 sec. 4.4
+  control::TactileServo servo(so);
+  tactile::MovingAverage smooth(10), smooth_angle(10, true);
+  control::Twist guidance = control::Twist::Zero();
+  guidance[1] = sign * o.guidance_speed;  // along the sensor's y, toward the cable's run
+
+  const double dt = m->opt.timestep;
+  const int cycle = std::max(1, static_cast<int>(std::lround(0.004 / dt)));
+  const double kp = 400, kd = 40;
+  Eigen::VectorXd q_des = q0, q_dot = Eigen::VectorXd::Zero(7);
+  bool servoing = false;
+  double contact_at = 0;
+  CycleLoads cycle_loads;
+  std::vector<double> lateral, angle, pressure;
+  double along_start = -1, along_end = 0, last_angle = M_PI / 2;
+  for (long step = 0;; ++step) {
+    const double t = step * dt;
+    if (servoing && t - contact_at > o.duration_s) break;
+    if (!servoing && t > 10.0) break;
+    Eigen::VectorXd q(7), qv(7);
+    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    const control::Pose base_from_sensor = arm.BaseFromPalm(q) * hand_from_sensor;
+    if (step % cycle == 0) {
+      cable.Near(base_from_sensor.translation, 0.08);
+      const tactile::ArrayFeatures f = SenseCycle(&cycle_loads, cycle, g, sensor, cal, &noise);
+      const double p = f.contact ? smooth.Add(f.pressure_kpa) : 0.0;
+      control::Twist v = control::Twist::Zero();
+      if (!servoing && f.contact && p >= 0.2 * o.target_kpa) {
+        servoing = true;
+        contact_at = t;
+        r.contact_time_s = t;
+      }
+      if (servoing) {
+        Eigen::Vector4d error(0, 0, o.target_kpa, 0);
+        if (f.contact) {
+          // The cable should run along y: alpha* = pi/2, the error modulo pi.
+          // Without an orientation this cycle (a region too short or round) the last one holds.
+          if (f.orientation_rad) last_angle = smooth_angle.Add(*f.orientation_rad);
+          const double a = last_angle;
+          error << f.cop_m.x(), f.cop_m.y(), o.target_kpa - p, control::WrapHalfPi(a - M_PI / 2);
+        } else if (t - contact_at >= o.settle_s) {
+          ++r.contact_lost_cycles;
+        }
+        v = servo.Step(error, f.contact ? guidance : control::Twist::Zero(), cycle * dt);
+        // The truth: the sensor's centre against the cable's centre line, in the table plane.
+        const Eigen::Vector2d c = base_from_sensor.translation.head<2>();
+        double best = std::numeric_limits<double>::infinity(), at = 0;
+        Eigen::Vector2d tangent = Eigen::Vector2d::UnitX();
+        for (std::size_t i = 0; i + 1 < r.cable.size(); ++i) {
+          const Eigen::Vector2d ab = r.cable[i + 1] - r.cable[i];
+          const double s = std::clamp((c - r.cable[i]).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+          const double dist = (c - r.cable[i] - s * ab).norm();
+          if (dist < best)
+            best = dist, at = arc[i] + s * (arc[i + 1] - arc[i]), tangent = ab.normalized();
+        }
+        Eigen::Vector2d y = base_from_sensor.rotation.col(1).head<2>().normalized();
+        const double ang = std::acos(std::min(1.0, std::abs(y.dot(tangent)))) * 180 / M_PI;
+        const double ts = t - contact_at;
+        r.trace.push_back({ts, c, best, ang, p, at});
+        if (ts >= o.settle_s) {
+          lateral.push_back(best);
+          angle.push_back(ang);
+          pressure.push_back(p - o.target_kpa);
+          if (along_start < 0) along_start = at;
+          along_end = at;
+        }
+      } else {
+        v[2] = 0.005;  // approach along the array's normal
+      }
+      std::vector<control::Task> tasks;
+      tasks.push_back(control::SensorTwistTask(arm, q, hand_from_sensor, v));
+      tasks.push_back({"joint limits", Eigen::MatrixXd::Identity(7, 7),
+                       -0.2 * control::JointLimitGradient(q, arm.limits(), 4)});
+      q_dot = control::SolvePrioritized(tasks, 7).q_dot;
+      control::ClampJointVelocity(&q_dot, arm.limits().velocity);
+    }
+    q_des += q_dot * dt;
+    for (int i = 0; i < 7; ++i)
+      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    ApplyFoam(arm, q, qv, hand_from_sensor, cable, pad_body, d, &cycle_loads);
+    mj_step(m, d);
+  }
+  if (lateral.empty()) return r;
+  std::vector<double> sorted = lateral;
+  std::sort(sorted.begin(), sorted.end());
+  r.lateral_mean_m = Mean(lateral);
+  r.lateral_p95_m =
+      sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(0.95 * sorted.size()))];
+  r.lateral_max_m = sorted.back();
+  r.angle_mean_deg = Mean(angle);
+  r.angle_max_deg = *std::max_element(angle.begin(), angle.end());
+  r.pressure_error_rel = std::abs(Mean(pressure)) / o.target_kpa;
+  r.pressure_std_rel = Std(pressure) / o.target_kpa;
+  r.travelled_m = along_end - along_start;
   return r;
 }
 

@@ -62,4 +62,38 @@ struct ContactResult {
 // Throws InputError when the model cannot be loaded, std::invalid_argument for bad options.
 ContactResult RunContact(const ContactOptions& options);
 
+// `toolframe sim edge` (paper 4 sec. 4.4): a cable of unknown shape (a sinusoid of random
+// amplitude and wavelength, 4 mm thick) lies on the table; the array, pressed onto it, keeps the
+// imprint at its centre, aligned with its y axis and at the pressure, by the servo with
+// P = diag(1, 1, 1, 0, 0, 1), while an external guidance twist moves it along its y axis.
+struct EdgeOptions {
+  std::filesystem::path robots_dir;
+  double target_kpa = 0.5;
+  double guidance_speed = 0.01;  // m/s along the sensor's y (V_ext)
+  double duration_s = 25.0;      // after the contact
+  double settle_s = 3.0;         // the errors are measured after this
+  std::uint64_t seed = 1;        // the cable's shape and start, the sensor's noise
+  double kp_position = 3.0, kp_pressure = 0.0015, kp_angle = 3.0;
+};
+struct EdgeSample {
+  double time_s;
+  Eigen::Vector2d sensor_xy;  // the sensor's centre in the table plane (base frame)
+  double lateral_error_m;     // its distance to the cable's centre line
+  double angle_error_deg;     // the sensor's y axis to the cable's tangent there
+  double pressure_kpa;        // smoothed
+  double along_m;             // the cable's arc length at the nearest point
+};
+struct EdgeResult {
+  double amplitude_m = 0, wavelength_m = 0;
+  double contact_time_s = -1;
+  double lateral_mean_m = 0, lateral_p95_m = 0, lateral_max_m = 0;
+  double angle_mean_deg = 0, angle_max_deg = 0;
+  double pressure_error_rel = 0, pressure_std_rel = 0;
+  double travelled_m = 0;              // along the cable after settling
+  int contact_lost_cycles = 0;         // after settling
+  std::vector<Eigen::Vector2d> cable;  // the centre line (base frame, table plane), every 5 mm
+  std::vector<EdgeSample> trace;       // every control cycle (4 ms)
+};
+EdgeResult RunEdge(const EdgeOptions& options);
+
 }  // namespace toolframe::sim
