@@ -8,7 +8,6 @@
 #include <limits>
 #include <map>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 #include "toolframe/control/arm.h"
@@ -22,15 +21,27 @@
 namespace toolframe::sim {
 namespace {
 
-std::string Num(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
+const auto& Num = XmlNumber;
+const auto& Vec = XmlVector;
+
+// The start of every tactile scenario: sim reach's start (the palm pointing down).
+Eigen::VectorXd StartQ() {
+  Eigen::VectorXd q0(7);
+  q0 << -0.6, 0.5, 0.0, -1.5, 0.0, 1.14, 0.0;
+  return q0;
 }
 
-std::string Vec(const Eigen::Vector3d& v) {
-  return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z());
+// One control cycle's joint velocities: the sensor's twist as the top task, the joint limits
+// (eq. 5, p = 4) below it, scaled into the velocity limits.
+Eigen::VectorXd CommandTwist(const control::SerialArm& arm, const Eigen::VectorXd& q,
+                             const control::Pose& hand_from_sensor, const control::Twist& v) {
+  std::vector<control::Task> tasks;
+  tasks.push_back(control::SensorTwistTask(arm, q, hand_from_sensor, v));
+  tasks.push_back({"joint limits", Eigen::MatrixXd::Identity(7, 7),
+                   -0.2 * control::JointLimitGradient(q, arm.limits(), 4)});
+  Eigen::VectorXd q_dot = control::SolvePrioritized(tasks, 7).q_dot;
+  control::ClampJointVelocity(&q_dot, arm.limits().velocity);
+  return q_dot;
 }
 
 // The array at the flange: a flat pad (8.4 cm square, its face 2.5 cm from the flange), drawn
@@ -291,8 +302,7 @@ ContactResult RunContact(const ContactOptions& o) {
   // moved by up to max_offset_m in a random direction and turned by a random yaw, its top 1.5 cm
   // below the sensing plane.
   const control::SerialArm arm = control::KukaLwr4();
-  Eigen::VectorXd q0(7);
-  q0 << -0.6, 0.5, 0.0, -1.5, 0.0, 1.14, 0.0;
+  Eigen::VectorXd q0 = StartQ();
   control::Pose hand_from_sensor;
   hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
   const control::Pose sensor0 = arm.BaseFromPalm(q0) * hand_from_sensor;
@@ -367,12 +377,7 @@ ContactResult RunContact(const ContactOptions& o) {
       } else {
         v[2] = o.approach_speed;  // toward the object along the array's normal
       }
-      std::vector<control::Task> tasks;
-      tasks.push_back(control::SensorTwistTask(arm, q, hand_from_sensor, v));
-      tasks.push_back({"joint limits", Eigen::MatrixXd::Identity(7, 7),
-                       -0.2 * control::JointLimitGradient(q, arm.limits(), 4)});
-      q_dot = control::SolvePrioritized(tasks, 7).q_dot;
-      control::ClampJointVelocity(&q_dot, arm.limits().velocity);
+      q_dot = CommandTwist(arm, q, hand_from_sensor, v);
     }
     q_des += q_dot * dt;
     for (int i = 0; i < 7; ++i)
@@ -409,10 +414,6 @@ ContactResult RunContact(const ContactOptions& o) {
   return r;
 }
 
-}  // namespace toolframe::sim
-
-namespace toolframe::sim {
-
 EdgeResult RunEdge(const EdgeOptions& o) {
   if (!(o.target_kpa > 0) || !(o.duration_s > o.settle_s) || !(o.settle_s >= 0) ||
       !(o.guidance_speed > 0))
@@ -422,8 +423,7 @@ EdgeResult RunEdge(const EdgeOptions& o) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const control::SerialArm arm = control::KukaLwr4();
-  Eigen::VectorXd q0(7);
-  q0 << -0.6, 0.5, 0.0, -1.5, 0.0, 1.14, 0.0;
+  Eigen::VectorXd q0 = StartQ();
   control::Pose hand_from_sensor;
   hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
   // The array levelled to the table first (the experimenter's set-up: sim reach's start tilts it
@@ -562,12 +562,7 @@ EdgeResult RunEdge(const EdgeOptions& o) {
       } else {
         v[2] = 0.005;  // approach along the array's normal
       }
-      std::vector<control::Task> tasks;
-      tasks.push_back(control::SensorTwistTask(arm, q, hand_from_sensor, v));
-      tasks.push_back({"joint limits", Eigen::MatrixXd::Identity(7, 7),
-                       -0.2 * control::JointLimitGradient(q, arm.limits(), 4)});
-      q_dot = control::SolvePrioritized(tasks, 7).q_dot;
-      control::ClampJointVelocity(&q_dot, arm.limits().velocity);
+      q_dot = CommandTwist(arm, q, hand_from_sensor, v);
     }
     q_des += q_dot * dt;
     for (int i = 0; i < 7; ++i)

@@ -11,20 +11,18 @@
 #include "toolframe/core/error.h"
 
 namespace toolframe::sim {
-namespace {
+namespace {}  // namespace
 
-std::string Num(double x) {
+std::string XmlNumber(double x) {
   std::ostringstream s;
   s.precision(12);
   s << x;
   return s.str();
 }
 
-std::string Vec(const Eigen::Vector3d& v) {
-  return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z());
+std::string XmlVector(const Eigen::Vector3d& v) {
+  return XmlNumber(v.x()) + " " + XmlNumber(v.y()) + " " + XmlNumber(v.z());
 }
-
-}  // namespace
 
 std::filesystem::path DefaultRobotsDir() {
   return std::filesystem::path(TOOLFRAME_SOURCE_DIR) / "robots";
@@ -44,25 +42,26 @@ Scene::Scene(const SceneSpec& spec) {
     throw InputError(file.string(), "", "no tool marker (\"" + marker + "\") in the flange body");
   const Eigen::Vector3d tip = spec.palm_from_tip.translation;
   const Eigen::Matrix3d& r = spec.palm_from_tip.rotation;
-  std::string tool = "<body name=\"tool\"><inertial pos=\"" + Vec(0.5 * tip) + "\" mass=\"" +
-                     Num(spec.tool_mass_kg) + "\" diaginertia=\"0.001 0.001 0.001\"/>" +
-                     "<geom type=\"capsule\" fromto=\"0 0 0 " + Vec(tip) +
-                     "\" size=\"0.015\" contype=\"0\" conaffinity=\"0\" rgba=\"0.3 0.3 0.35 1\"/>" +
-                     (spec.block_top_z ? "<geom name=\"tip\" type=\"sphere\" pos=\"" + Vec(tip) +
-                                             "\" size=\"0.003\" contype=\"1\" conaffinity=\"1\"/>"
-                                       : std::string()) +
-                     "<site name=\"tip\" pos=\"" + Vec(tip) + "\" xyaxes=\"" + Vec(r.col(0)) + " " +
-                     Vec(r.col(1)) + "\"/></body>";
+  std::string tool =
+      "<body name=\"tool\"><inertial pos=\"" + XmlVector(0.5 * tip) + "\" mass=\"" +
+      XmlNumber(spec.tool_mass_kg) + "\" diaginertia=\"0.001 0.001 0.001\"/>" +
+      "<geom type=\"capsule\" fromto=\"0 0 0 " + XmlVector(tip) +
+      "\" size=\"0.015\" contype=\"0\" conaffinity=\"0\" rgba=\"0.3 0.3 0.35 1\"/>" +
+      (spec.block_top_z ? "<geom name=\"tip\" type=\"sphere\" pos=\"" + XmlVector(tip) +
+                              "\" size=\"0.003\" contype=\"1\" conaffinity=\"1\"/>"
+                        : std::string()) +
+      "<site name=\"tip\" pos=\"" + XmlVector(tip) + "\" xyaxes=\"" + XmlVector(r.col(0)) + " " +
+      XmlVector(r.col(1)) + "\"/></body>";
   xml.replace(at, marker.size(), spec.flange_xml.empty() ? tool : spec.flange_xml);
-  std::string world =
-      "<site name=\"target\" pos=\"" + Vec(spec.target) + "\" size=\"0.01\" rgba=\"0 0.8 0 1\"/>";
+  std::string world = "<site name=\"target\" pos=\"" + XmlVector(spec.target) +
+                      "\" size=\"0.01\" rgba=\"0 0.8 0 1\"/>";
   if (spec.obstacle_radius_m > 0)
-    world += "<geom name=\"obstacle\" type=\"sphere\" pos=\"" + Vec(spec.obstacle_centre) +
-             "\" size=\"" + Num(spec.obstacle_radius_m) +
+    world += "<geom name=\"obstacle\" type=\"sphere\" pos=\"" + XmlVector(spec.obstacle_centre) +
+             "\" size=\"" + XmlNumber(spec.obstacle_radius_m) +
              "\" contype=\"0\" conaffinity=\"0\" rgba=\"0.8 0.1 0.1 1\"/>";
   if (spec.block_top_z) {
     const Eigen::Vector3d c(spec.target.x(), spec.target.y(), *spec.block_top_z - 0.05);
-    world += "<geom name=\"block\" type=\"box\" pos=\"" + Vec(c) +
+    world += "<geom name=\"block\" type=\"box\" pos=\"" + XmlVector(c) +
              "\" size=\"0.15 0.15 0.05\" contype=\"1\" conaffinity=\"1\" rgba=\"0.6 0.5 0.3 1\"/>";
   }
   world += spec.world_xml;

@@ -31,6 +31,10 @@ struct SceneSpec {
   std::string world_xml;
 };
 
+// Numbers and vectors for MJCF attributes (12 significant digits).
+std::string XmlNumber(double x);
+std::string XmlVector(const Eigen::Vector3d& v);
+
 // The robots/ folder of the source tree this binary was built from.
 std::filesystem::path DefaultRobotsDir();
 
