@@ -97,3 +97,10 @@ add_test(NAME toolframe_e2e_sim_edge
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim edge --out \"$1\" --trials 1 --duration-s 10 && test -s \"$1/trace.csv\" && test -s \"$1/cable.csv\""
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_edge)
 set_tests_properties(toolframe_e2e_sim_edge PROPERTIES LABELS "e2e" TIMEOUT 120)
+
+# sim pencil: three placements and slopes (seed 1): the contact is kept and the force stays below
+# the limit over the whole stroke (exit 0); the trace is written.
+add_test(NAME toolframe_e2e_sim_pencil
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim pencil --out \"$1\" --trials 3 && test -s \"$1/trace.csv\" && grep -q contact_kept_trials \"$1/report.json\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_pencil)
+set_tests_properties(toolframe_e2e_sim_pencil PROPERTIES LABELS "e2e" TIMEOUT 120)

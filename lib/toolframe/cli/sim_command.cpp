@@ -15,6 +15,7 @@
 #include "toolframe/core/error.h"
 #include "toolframe/dataset/truth.h"
 #include "toolframe/sim/contact.h"
+#include "toolframe/sim/pencil.h"
 #include "toolframe/sim/reach.h"
 #include "toolframe/sim/servo.h"
 #include "toolframe/tool/tool_file.h"
@@ -49,6 +50,10 @@ struct SimCommands::State {
   CLI::App* servo = nullptr;
   CLI::App* contact = nullptr;
   CLI::App* edge = nullptr;
+  CLI::App* pencil = nullptr;
+  sim::PencilOptions pencil_options;
+  int pencil_trials = 20;
+  int RunPencil(std::ostream& out, std::ostream& err) const;
   sim::EdgeOptions edge_options;
   int edge_trials = 5;
   int RunEdge(std::ostream& out, std::ostream& err) const;
@@ -276,6 +281,19 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       ->add_option("--steady-s", s.contact_options.steady_s,
                    "The statistics' window after the response")
       ->capture_default_str();
+  s.pencil = sim->add_subcommand(
+      "pencil",
+      "Paper 1 sec. 5: a pencil in an unknown place between two 2 x 2 force-sensor arrays draws "
+      "on a surface of unknown slope with a bump, its height from the learned tactile map");
+  add_out_and_robots(s.pencil, "report.json, trace.csv");
+  s.pencil->add_option("--trials", s.pencil_trials, "Placements and slopes drawn")
+      ->capture_default_str();
+  s.pencil->add_option("--seed", s.pencil_options.seed, "First trial's seed")
+      ->capture_default_str();
+  s.pencil->add_option("--max-slope-deg", s.pencil_options.max_slope_deg, "Slope, uniform +-")
+      ->capture_default_str();
+  s.pencil->add_option("--control-hz", s.pencil_options.control_hz, "Eq. (10)'s rate")
+      ->capture_default_str();
   s.edge = sim->add_subcommand(
       "edge",
       "Paper 4 sec. 4.4: follow a cable of unknown shape with the array, an external guidance "
@@ -433,6 +451,84 @@ int SimCommands::State::RunContact(std::ostream& out, std::ostream& err) const {
   return pass ? kExitOk : kExitFailed;
 }
 
+int SimCommands::State::RunPencil(std::ostream& out, std::ostream& err) const {
+  if (pencil_trials < 1 || pencil_trials > 1000) {
+    err << "error: --trials: must be in 1..1000\n";
+    return kExitBadInput;
+  }
+  std::vector<sim::PencilResult> results;
+  try {
+    for (int trial = 0; trial < pencil_trials; ++trial) {
+      sim::PencilOptions o = pencil_options;
+      o.seed = pencil_options.seed + static_cast<std::uint64_t>(trial);
+      results.push_back(sim::RunPencil(o));
+    }
+  } catch (const std::invalid_argument& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  if (!MakeOutput(out_dir, err)) return kExitBadInput;
+  nlohmann::ordered_json trials = nlohmann::ordered_json::array();
+  int kept = 0, within = 0;
+  double rms = 0, min_force = 1e9, max_force = 0, max_abs_slope = 0;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const sim::PencilResult& r = results[i];
+    kept += r.contact_kept ? 1 : 0;
+    within += r.within_limit ? 1 : 0;
+    rms += r.force_rms_error_n / static_cast<double>(results.size());
+    min_force = std::min(min_force, r.min_force_n);
+    max_force = std::max(max_force, r.max_force_n);
+    max_abs_slope = std::max(max_abs_slope, std::abs(r.slope_deg));
+    trials.push_back({{"seed", pencil_options.seed + i},
+                      {"slope_deg", r.slope_deg},
+                      {"touched_sensors", r.touched_sensors},
+                      {"explained_variance", r.explained},
+                      {"fit_r2", r.fit_r2},
+                      {"target_force_n", r.target_force_n},
+                      {"min_force_n", r.min_force_n},
+                      {"max_force_n", r.max_force_n},
+                      {"force_rms_error_n", r.force_rms_error_n},
+                      {"contact_kept", r.contact_kept},
+                      {"within_limit", r.within_limit},
+                      {"slip_flags", r.slip_flags}});
+  }
+  const int n = static_cast<int>(results.size());
+  const bool pass = kept == n && within == n;
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "pencil";
+  report["setup"] = {{"gripper", "two 2 x 2 force-sensor arrays, 8 mm sensors at 10 mm"},
+                     {"max_slope_deg", pencil_options.max_slope_deg},
+                     {"stroke_m", pencil_options.stroke_m},
+                     {"speed_m_per_s", pencil_options.speed},
+                     {"control_hz", pencil_options.control_hz},
+                     {"bump_height_m", pencil_options.bump_height_m},
+                     {"max_force_n", pencil_options.max_force_n},
+                     {"seed", pencil_options.seed}};
+  report["metrics"] = {{"trials", n},
+                       {"contact_kept_trials", kept},
+                       {"within_limit_trials", within},
+                       {"force_rms_error_mean_n", rms},
+                       {"min_tip_force_n", min_force},
+                       {"max_tip_force_n", max_force},
+                       {"max_abs_slope_deg", max_abs_slope}};
+  report["trials"] = trials;
+  report["pass"] = pass;
+  std::ostringstream csv;
+  csv << "x_m,hand_z_m,surface_z_m,tip_force_n,state\n";
+  for (const sim::PencilSample& t : results.front().trace)
+    csv << t.x_m << "," << t.hand_z_m << "," << t.surface_z_m << "," << t.tip_force_n << ","
+        << t.state << "\n";
+  WriteFileAtomic(fs::path(out_dir) / "trace.csv", csv.str());
+  WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
+  out << "sim pencil: " << n << " placements, slopes up to " << max_abs_slope
+      << " deg: contact kept in " << kept << ", force below the limit in " << within
+      << "; tip force " << min_force << "-" << max_force << " N, rms error " << rms << " N"
+      << (pass ? "" : "  [FAIL]") << "\n"
+      << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
+  return pass ? kExitOk : kExitFailed;
+}
+
 int SimCommands::State::RunEdge(std::ostream& out, std::ostream& err) const {
   if (edge_trials < 1 || edge_trials > 1000) {
     err << "error: --trials: must be in 1..1000\n";
@@ -586,7 +682,7 @@ SimCommands::~SimCommands() = default;
 
 bool SimCommands::parsed() const {
   return state_->reach->parsed() || state_->drill->parsed() || state_->servo->parsed() ||
-         state_->contact->parsed() || state_->edge->parsed();
+         state_->contact->parsed() || state_->edge->parsed() || state_->pencil->parsed();
 }
 
 int SimCommands::Run(std::ostream& out, std::ostream& err) {
@@ -595,6 +691,7 @@ int SimCommands::Run(std::ostream& out, std::ostream& err) {
   if (s.servo->parsed()) return s.RunServo(out, err);
   if (s.contact->parsed()) return s.RunContact(out, err);
   if (s.edge->parsed()) return s.RunEdge(out, err);
+  if (s.pencil->parsed()) return s.RunPencil(out, err);
   if (!(s.duration_s > 0 && s.duration_s <= 600)) {
     err << "error: --duration-s: must be in (0, 600]\n";
     return kExitBadInput;
