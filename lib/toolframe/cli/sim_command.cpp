@@ -434,8 +434,8 @@ int SimCommands::State::RunContact(std::ostream& out, std::ostream& err) const {
   report["scenario"] = "contact";
   report["setup"] = {{"arm", "KUKA LWR 4+ (robots/kuka_lwr4.xml)"},
                      {"sensor",
-                      "16 x 16 tactels at 5 mm (256 MuJoCo spheres), noisy squashed "
-                      "characteristic, bench calibration"},
+                      "16 x 16 tactels at 5 mm on a foam layer (1 mm grid, applied as the pad's "
+                      "wrench), noisy squashed characteristic, bench calibration"},
                      {"target_kpa", contact_options.target_kpa},
                      {"servo_s", contact_options.servo_s},
                      {"steady_s", contact_options.steady_s},

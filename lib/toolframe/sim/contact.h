@@ -1,9 +1,10 @@
 // `toolframe sim contact` (issue 9, paper 4 sec. 4.1 and Table 1; docs/tactile.md): the LWR 4+
 // carries the flat 16 x 16 tactile array at its flange, touches an object and keeps the contact
 // at the array's centre with a given pressure, by the tactile servo (P = diag(1, 1, 1, 0, 0, 0))
-// through the prioritised solver. The array's tactels are 256 small spheres in MuJoCo; their
-// contact forces, spread by the foam, read through the noisy array model and its bench
-// calibration, are the tactile images the controller sees.
+// through the prioritised solver. The contact is a foam layer computed on a 1 mm grid from the
+// object's shape and applied to the pad in MuJoCo as a wrench; its loads, spread by the foam and
+// read through the noisy array model and its bench calibration, are the tactile images the
+// controller sees.
 #pragma once
 
 #include <Eigen/Core>
