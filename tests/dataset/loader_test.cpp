@@ -191,5 +191,30 @@ TEST(Loader, ValidationCollectsEveryBadFrameInOrder) {
   EXPECT_EQ(report.problems[1].pointer, "/frames/1/files/right");
 }
 
+TEST(Loader, ATactileRecordingGivesEveryFrameItsActionOrNone) {
+  // Three frames of a 2 x 2 pad: actions on all (valid), on none (valid), or on two of three
+  // (the third named: a learner pairs readings with actions frame by frame).
+  TempDir tmp;
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "format": "toolframe.dataset/1", "name": "pads",
+    "sensors": {"pad": {"type": "tactile", "layout": {"rows": 2, "cols": 2}, "units": "N"}},
+    "frames": [
+      {"id": "0", "timestamp_ns": 0, "sensor": "pad", "tactile": {"pad": [1, 2, 3, 4]}, "action": [0.1]},
+      {"id": "1", "timestamp_ns": 1, "sensor": "pad", "tactile": {"pad": [1, 2, 3, 4]}, "action": [0.2]},
+      {"id": "2", "timestamp_ns": 2, "sensor": "pad", "tactile": {"pad": [1, 2, 3, 4]}, "action": [0.3]}]})");
+  WriteJson(tmp.path() / "dataset.json", j);
+  EXPECT_TRUE(ValidateDataset(tmp.path(), Quiet()).ok());
+  for (auto& f : j["frames"]) f.erase("action");
+  WriteJson(tmp.path() / "dataset.json", j);
+  EXPECT_TRUE(ValidateDataset(tmp.path(), Quiet()).ok());
+  j["frames"][0]["action"] = {0.1};
+  j["frames"][1]["action"] = {0.2};
+  WriteJson(tmp.path() / "dataset.json", j);
+  const ValidationReport report = ValidateDataset(tmp.path(), Quiet());
+  ASSERT_EQ(report.problems.size(), 1u) << Problems(report);
+  EXPECT_EQ(report.problems[0].pointer, "/frames/2/action");
+  EXPECT_NE(report.problems[0].reason.find("every frame's action or none"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace toolframe::dataset

@@ -136,6 +136,30 @@ ValidationReport ValidateDataset(const std::filesystem::path& dir, const Validat
   }
   for (std::size_t n : files_per_thread) report.files_checked += n;
 
+  // A tactile recording (docs/dataset-format.md): the frames with readings of one tactile sensor
+  // give their commanded `action` all with one length, or none of them (a learner pairs readings
+  // with actions frame by frame).
+  for (const auto& [name, sensor] : dataset.manifest().sensors) {
+    if (sensor.type != SensorType::kTactile) continue;
+    const Frame* first = nullptr;
+    for (const Frame& f : dataset.frames()) {
+      if (f.tactile.count(name) == 0) continue;
+      if (!first) {
+        first = &f;
+        continue;
+      }
+      if (f.action.size() != first->action.size()) {
+        report.problems.push_back({dataset.manifest_path().string(),
+                                   "/frames/" + std::to_string(f.index) + "/action",
+                                   std::to_string(f.action.size()) + " numbers, but frame \"" +
+                                       first->id + "\" (the first with readings of \"" + name +
+                                       "\") has " + std::to_string(first->action.size()) +
+                                       ": a tactile recording gives every frame's action or none"});
+        break;  // one line per sensor
+      }
+    }
+  }
+
   if (dataset.has_truth()) {
     try {
       const Truth truth = ReadTruth(dataset.truth_path());
