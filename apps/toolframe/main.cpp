@@ -2,5 +2,9 @@
 #include <iostream>
 
 #include "toolframe/cli/app.h"
+#include "toolframe/core/allocator.h"
 
-int main(int argc, char** argv) { return toolframe::cli::Main(argc, argv, std::cout, std::cerr); }
+int main(int argc, char** argv) {
+  toolframe::KeepFreedMemory();  // batch processing: reuse the pages of the last frame's buffers
+  return toolframe::cli::Main(argc, argv, std::cout, std::cerr);
+}

@@ -4,11 +4,16 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "toolframe/core/allocator.h"
 #include "toolframe/dataset/dataset.h"
 #include "toolframe/dataset/images.h"
 #include "toolframe/motion_tip/stages.h"
 
 namespace {
+
+// The binary's allocator policy (toolframe/core/allocator.h), so the benchmark measures what the
+// toolframe binary does.
+const bool kKeptFreedMemory = (toolframe::KeepFreedMemory(), true);
 
 using namespace toolframe;  // NOLINT(google-build-using-namespace): a benchmark file
 

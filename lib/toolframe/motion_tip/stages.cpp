@@ -425,6 +425,16 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const InterestOptions& options, int max_candidates,
                                       const std::function<bool(const Candidate&)>& admit) {
   const int n_scales = options.scales;
+  // The vote grids live in a per-thread workspace reused from call to call: allocating ~10 MB of
+  // fresh grids per frame cost more in page faults than the voting itself (5x the voting's time
+  // on a virtual machine with expensive faults; docs/motion-tip.md).
+  struct Workspace {
+    std::vector<cv::Mat1f> g, gc, gs, ux, uy, raw;
+  };
+  thread_local Workspace ws;
+  for (std::vector<cv::Mat1f>* v : {&ws.g, &ws.gc, &ws.gs, &ws.ux, &ws.uy, &ws.raw})
+    if (v->size() < static_cast<std::size_t>(n_scales))
+      v->resize(static_cast<std::size_t>(n_scales));
   std::vector<cv::Mat1f> grids(static_cast<std::size_t>(n_scales));
   std::vector<cv::Mat1f> apex_x(grids.size()), apex_y(grids.size()), raw(grids.size());
   std::vector<double> radius(static_cast<std::size_t>(n_scales)),
@@ -434,13 +444,22 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
     const double b = std::max(1.0, r / options.bins_per_radius);
     radius[static_cast<std::size_t>(s)] = r;
     bin[static_cast<std::size_t>(s)] = b;
-    cv::Mat1f g(static_cast<int>(std::ceil(size.height / b)) + 1,
-                static_cast<int>(std::ceil(size.width / b)) + 1, 0.0f);
+    const std::size_t si = static_cast<std::size_t>(s);
+    const int rows = static_cast<int>(std::ceil(size.height / b)) + 1,
+              cols = static_cast<int>(std::ceil(size.width / b)) + 1;
+    auto zeroed = [&](cv::Mat1f& m) -> cv::Mat1f& {
+      m.create(rows, cols);
+      m.setTo(0.0f);
+      return m;
+    };
+    cv::Mat1f& g = zeroed(ws.g[si]);
     // The voters' normals as doubled angles (v cos 2t, v sin 2t): two opposite normals (the two
     // sides of a bar) add up, the normals around an end's arc cancel.
-    cv::Mat1f gc = g.clone(), gs = g.clone();
+    cv::Mat1f& gc = zeroed(ws.gc[si]);
+    cv::Mat1f& gs = zeroed(ws.gs[si]);
     // And as unit vectors from the centre to the voter: their resultant points at the end's apex.
-    cv::Mat1f ux = g.clone(), uy = g.clone();
+    cv::Mat1f& ux = zeroed(ws.ux[si]);
+    cv::Mat1f& uy = zeroed(ws.uy[si]);
     auto splat = [&](cv::Mat1f& grid, double gx, double gy, double v) {
       const int x0 = static_cast<int>(std::floor(gx)), y0 = static_cast<int>(std::floor(gy));
       const double fx = gx - x0, fy = gy - y0;
@@ -478,7 +497,8 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
     // Gaussian, summed at that bin.
     apex_x[static_cast<std::size_t>(s)] = ux;
     apex_y[static_cast<std::size_t>(s)] = uy;
-    raw[static_cast<std::size_t>(s)] = g.clone();
+    g.copyTo(ws.raw[si]);
+    raw[si] = ws.raw[si];
     if (options.end_power > 0) {
       cv::GaussianBlur(gc, gc, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
       cv::GaussianBlur(gs, gs, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_CONSTANT);
