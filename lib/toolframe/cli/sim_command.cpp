@@ -87,6 +87,13 @@ bool MakeOutput(const std::string& dir, std::ostream& err) {
   return !ec;
 }
 
+// The mean of a trial statistic, NaN when no trial gave one (printed and written as such).
+double MeanOrNan(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
+}
+
 nlohmann::ordered_json Summary(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   auto at = [&](double q) {
@@ -385,11 +392,7 @@ int SimCommands::State::RunContact(std::ostream& out, std::ostream& err) const {
     return Refused(e, err);
   }
   if (!MakeOutput(out_dir, err)) return kExitBadInput;
-  auto mean = [](const std::vector<double>& v) {
-    double s = 0;
-    for (double x : v) s += x;
-    return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
-  };
+  const auto& mean = MeanOrNan;
   for (std::size_t k = 0; k < std::size(kTable1); ++k) {
     const Aggregate& a = all[k];
     const std::string name = sim::ContactObjectName(kTable1[k].object);
@@ -574,11 +577,7 @@ int SimCommands::State::RunEdge(std::ostream& out, std::ostream& err) const {
                       {"travelled_m", r.travelled_m},
                       {"contact_lost_cycles", r.contact_lost_cycles}});
   }
-  auto avg = [](const std::vector<double>& v) {
-    double s = 0;
-    for (double x : v) s += x;
-    return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
-  };
+  const auto& avg = MeanOrNan;
   const double expected =
       edge_options.guidance_speed * (edge_options.duration_s - edge_options.settle_s);
   const double worst_all =
