@@ -98,6 +98,14 @@ add_test(NAME toolframe_e2e_sim_edge
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_edge)
 set_tests_properties(toolframe_e2e_sim_edge PROPERTIES LABELS "e2e" TIMEOUT 120)
 
+# sim flip: two flaps (seeds 1-2) are turned to 80 deg with the contact kept, near the pad's
+# centre and the normal aligned (exit 0); without any rolling (the ablation) the contact runs off
+# the pad before the goal (exit 1, no trial keeps it); a bad option is exit 2 with nothing written.
+add_test(NAME toolframe_e2e_sim_flip
+  COMMAND sh -c "rm -rf \"$1\" \"$1-none\" && \"$0\" sim flip --out \"$1\" --trials 2 && test -s \"$1/trace.csv\" && grep -q '\"passed_trials\": 2' \"$1/report.json\"; test $? -eq 0 || exit 1; \"$0\" sim flip --out \"$1-none\" --trials 1 --roll none; test $? -eq 1 && grep -q '\"contact_kept_trials\": 0' \"$1-none/report.json\" && ! \"$0\" sim flip --out \"$1-bad\" --goal-deg 0 2>/dev/null && test ! -e \"$1-bad\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_flip)
+set_tests_properties(toolframe_e2e_sim_flip PROPERTIES LABELS "e2e" TIMEOUT 120)
+
 # sim pencil: three placements and slopes (seed 1): the contact is kept and the force stays below
 # the limit over the whole stroke (exit 0); the trace is written.
 add_test(NAME toolframe_e2e_sim_pencil

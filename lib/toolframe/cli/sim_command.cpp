@@ -15,6 +15,7 @@
 #include "toolframe/core/error.h"
 #include "toolframe/dataset/truth.h"
 #include "toolframe/sim/contact.h"
+#include "toolframe/sim/flip.h"
 #include "toolframe/sim/pencil.h"
 #include "toolframe/sim/reach.h"
 #include "toolframe/sim/servo.h"
@@ -51,6 +52,12 @@ struct SimCommands::State {
   CLI::App* contact = nullptr;
   CLI::App* edge = nullptr;
   CLI::App* pencil = nullptr;
+  CLI::App* flip = nullptr;
+  sim::FlipOptions flip_options;
+  int flip_trials = 10;
+  std::string flip_roll = "vision";
+  bool flip_no_centring = false;
+  int RunFlip(std::ostream& out, std::ostream& err) const;
   sim::PencilOptions pencil_options;
   int pencil_trials = 20;
   int RunPencil(std::ostream& out, std::ostream& err) const;
@@ -300,6 +307,34 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   s.pencil->add_option("--max-slope-deg", s.pencil_options.max_slope_deg, "Slope, uniform +-")
       ->capture_default_str();
   s.pencil->add_option("--control-hz", s.pencil_options.control_hz, "Eq. (10)'s rate")
+      ->capture_default_str();
+  s.flip = sim->add_subcommand(
+      "flip",
+      "Paper 3 sec. III-A: the curved fingertip flips a hinged flap, keeping the contact (eq. 1) "
+      "and rolling its normal onto the flap's (eq. 3, from a model of the flap tracker)");
+  add_out_and_robots(s.flip, "report.json, trace.csv");
+  s.flip->add_option("--trials", s.flip_trials, "Flaps (each its own size, hinge and pose)")
+      ->capture_default_str();
+  s.flip->add_option("--seed", s.flip_options.seed, "First flap's seed")->capture_default_str();
+  s.flip
+      ->add_option("--roll", s.flip_roll,
+                   "What rolls the fingertip while flipping: vision (eq. 3), tactile (eq. 1's "
+                   "w_z), none")
+      ->check(CLI::IsMember({"vision", "tactile", "none"}))
+      ->capture_default_str();
+  s.flip->add_flag("--no-centring", s.flip_no_centring,
+                   "Phase 2 keeps the start's 10-25 deg misalignment (eq. 3 removes it)");
+  s.flip
+      ->add_option("--push-speed", s.flip_options.push_speed,
+                   "Feed-forward along the pad's normal, m/s")
+      ->capture_default_str();
+  s.flip->add_option("--goal-deg", s.flip_options.goal_deg, "The flap's turn that ends the flip")
+      ->capture_default_str();
+  s.flip->add_option("--kp-vision", s.flip_options.kp_vision, "Eq. (3)'s k_Pv, 1/s")
+      ->capture_default_str();
+  s.flip
+      ->add_option("--normal-noise-deg", s.flip_options.normal_noise_deg,
+                   "The tracker's normal noise face-on, deg")
       ->capture_default_str();
   s.edge = sim->add_subcommand(
       "edge",
@@ -631,6 +666,154 @@ int SimCommands::State::RunEdge(std::ostream& out, std::ostream& err) const {
   return pass ? kExitOk : kExitFailed;
 }
 
+int SimCommands::State::RunFlip(std::ostream& out, std::ostream& err) const {
+  if (flip_trials < 1 || flip_trials > 1000) {
+    err << "error: --trials: must be in 1..1000\n";
+    return kExitBadInput;
+  }
+  sim::FlipOptions base = flip_options;
+  base.robots_dir = robots_dir;
+  base.roll = flip_roll == "tactile" ? sim::FlipRoll::kTactile
+              : flip_roll == "none"  ? sim::FlipRoll::kNone
+                                     : sim::FlipRoll::kVision;
+  base.centre_before = !flip_no_centring;
+  std::vector<sim::FlipResult> results;
+  try {
+    for (int trial = 0; trial < flip_trials; ++trial) {
+      sim::FlipOptions o = base;
+      o.seed = base.seed + static_cast<std::uint64_t>(trial);
+      results.push_back(sim::RunFlip(o));
+    }
+  } catch (const std::exception& e) {
+    return Refused(e, err);
+  }
+  if (!MakeOutput(out_dir, err)) return kExitBadInput;
+  // A trial passes (docs/tactile.md, set before the fresh runs): the contact made and never lost,
+  // the flap turned to the goal, the contact within 2 mm of the pad's centre in 95 % of the
+  // flip's cycles (a quarter of the fingertip's radius), the force below 3 N, the normal aligned
+  // within 8 s (paper 3 Fig. 7) and then within 5 deg in 95 % of the cycles.
+  auto passed = [](const sim::FlipResult& r) {
+    return r.contact_made && r.reached_goal && r.lost_cycles == 0 && r.contact_p95_mm <= 2.0 &&
+           r.force_max_n <= 3.0 && r.align_s >= 0 && r.align_s <= 8.0 && r.alignment_p95_deg <= 5.0;
+  };
+  nlohmann::ordered_json trials = nlohmann::ordered_json::array();
+  int ok = 0, reached = 0, kept = 0;
+  std::vector<double> contact_mean, contact_p95, align_mean, align_p95, align_s, blind, estimate,
+      flip_s, hold, force_min, force_max;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const sim::FlipResult& r = results[i];
+    ok += passed(r) ? 1 : 0;
+    reached += r.reached_goal ? 1 : 0;
+    kept += r.contact_made && r.lost_cycles == 0 ? 1 : 0;
+    if (r.contact_made) hold.push_back(r.hold_force_error_n);
+    if (r.reached_goal || r.flip_s > 0) {
+      contact_mean.push_back(r.contact_mean_mm);
+      contact_p95.push_back(r.contact_p95_mm);
+      force_min.push_back(r.force_min_n);
+      force_max.push_back(r.force_max_n);
+      flip_s.push_back(r.flip_s);
+      estimate.push_back(r.estimate_error_max_deg);
+      if (r.blind_s > 0) blind.push_back(r.blind_alignment_max_deg);
+      if (r.align_s >= 0) {
+        align_mean.push_back(r.alignment_mean_deg);
+        align_p95.push_back(r.alignment_p95_deg);
+        align_s.push_back(r.align_s);
+      }
+    }
+    trials.push_back({{"seed", base.seed + i},
+                      {"radius_m", r.radius_m},
+                      {"flap_length_m", r.length_m},
+                      {"flap_width_m", r.width_m},
+                      {"flap_mass_kg", r.mass_kg},
+                      {"hinge_friction_nm", r.friction_nm},
+                      {"start_misalignment_deg", r.start_misalignment_deg},
+                      {"edge_on_at_deg", r.edge_on_at_deg},
+                      {"contact_made", r.contact_made},
+                      {"hold_force_error_n", r.hold_force_error_n},
+                      {"reached_goal", r.reached_goal},
+                      {"final_flap_deg", r.final_flap_deg},
+                      {"flip_s", r.flip_s},
+                      {"lost_cycles", r.lost_cycles},
+                      {"contact_error_mean_mm", r.contact_mean_mm},
+                      {"contact_error_p95_mm", r.contact_p95_mm},
+                      {"contact_error_max_mm", r.contact_max_mm},
+                      {"force_mean_n", r.force_mean_n},
+                      {"force_min_n", r.force_min_n},
+                      {"force_max_n", r.force_max_n},
+                      {"alignment_start_deg", r.alignment_start_deg},
+                      {"align_s", r.align_s},
+                      {"alignment_mean_deg", r.alignment_mean_deg},
+                      {"alignment_p95_deg", r.alignment_p95_deg},
+                      {"alignment_max_deg", r.alignment_max_deg},
+                      {"blind_s", r.blind_s},
+                      {"blind_alignment_max_deg", r.blind_alignment_max_deg},
+                      {"estimate_error_max_deg", r.estimate_error_max_deg},
+                      {"pass", passed(r)}});
+  }
+  const auto& avg = MeanOrNan;
+  auto most = [](const std::vector<double>& v) {
+    return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
+  };
+  auto least = [](const std::vector<double>& v) {
+    return v.empty() ? std::nan("") : *std::min_element(v.begin(), v.end());
+  };
+  const int n = static_cast<int>(results.size());
+  const bool pass = ok == n;
+  nlohmann::ordered_json report;
+  report["format"] = "toolframe.sim-report/1";
+  report["scenario"] = "flip";
+  report["setup"] = {
+      {"arm", "KUKA LWR 4+ (robots/kuka_lwr4.xml)"},
+      {"fingertip", "12 taxels on a cylinder of radius 8 mm, 24 mm long, Winkler skin"},
+      {"flap", "4-8 cm hinge to contact, 2-5 cm beyond, 4-8 cm wide, 20-60 g, stiff hinge"},
+      {"roll", flip_roll},
+      {"centre_before", base.centre_before},
+      {"target_force_n", base.target_force_n},
+      {"push_speed_m_per_s", base.push_speed},
+      {"goal_deg", base.goal_deg},
+      {"kp_vision", base.kp_vision},
+      {"camera_hz", base.camera_hz},
+      {"normal_noise_deg", base.normal_noise_deg},
+      {"seed", base.seed},
+      {"projector_tactile",
+       base.roll == sim::FlipRoll::kTactile ? "diag(0, 1, 0, 1, 0, 1)" : "diag(0, 1, 0, 1, 0, 0)"},
+      {"projector_visual", "diag(0, 0, 0, 0, 0, 1)"}};
+  report["metrics"] = {{"trials", n},
+                       {"passed_trials", ok},
+                       {"reached_goal_trials", reached},
+                       {"contact_kept_trials", kept},
+                       {"hold_force_error_mean_n", avg(hold)},
+                       {"contact_error_mean_mm", avg(contact_mean)},
+                       {"contact_error_p95_max_mm", most(contact_p95)},
+                       {"force_min_n", least(force_min)},
+                       {"force_max_n", most(force_max)},
+                       {"align_max_s", most(align_s)},
+                       {"alignment_mean_deg", avg(align_mean)},
+                       {"alignment_p95_max_deg", most(align_p95)},
+                       {"blind_alignment_max_deg", most(blind)},
+                       {"estimate_error_max_deg", most(estimate)},
+                       {"flip_mean_s", avg(flip_s)}};
+  report["trials"] = trials;
+  report["pass"] = pass;
+  std::ostringstream csv;
+  csv << "time_s,phase,flap_deg,force_n,measured_force_n,contact_error_mm,alignment_deg,dot,"
+         "estimate_error_deg,visible,active_taxels\n";
+  for (const sim::FlipSample& t : results.front().trace)
+    csv << t.time_s << "," << t.phase << "," << t.flap_deg << "," << t.force_n << ","
+        << t.measured_n << "," << t.contact_mm << "," << t.alignment_deg << "," << t.dot << ","
+        << t.estimate_error_deg << "," << (t.visible ? 1 : 0) << "," << t.active_taxels << "\n";
+  WriteFileAtomic(fs::path(out_dir) / "trace.csv", csv.str());
+  WriteFileAtomic(fs::path(out_dir) / "report.json", report.dump(2) + "\n");
+  out << "sim flip (" << flip_roll << (base.centre_before ? "" : ", no centring") << "): " << n
+      << " flaps, " << reached << " turned to " << base.goal_deg << " deg, contact kept in " << kept
+      << ", passed " << ok << "; contact error mean " << avg(contact_mean) << " mm (p95 up to "
+      << most(contact_p95) << "), force " << least(force_min) << "-" << most(force_max)
+      << " N, alignment mean " << avg(align_mean) << " deg (p95 up to " << most(align_p95)
+      << ", aligned within " << most(align_s) << " s)" << (pass ? "" : "  [FAIL]") << "\n"
+      << "wrote " << (fs::path(out_dir) / "report.json").string() << "\n";
+  return pass ? kExitOk : kExitFailed;
+}
+
 int SimCommands::State::RunServo(std::ostream& out, std::ostream& err) const {
   nlohmann::ordered_json runs = nlohmann::ordered_json::array();
   std::vector<std::pair<std::string, sim::ServoResult>> results;
@@ -681,7 +864,8 @@ SimCommands::~SimCommands() = default;
 
 bool SimCommands::parsed() const {
   return state_->reach->parsed() || state_->drill->parsed() || state_->servo->parsed() ||
-         state_->contact->parsed() || state_->edge->parsed() || state_->pencil->parsed();
+         state_->contact->parsed() || state_->edge->parsed() || state_->pencil->parsed() ||
+         state_->flip->parsed();
 }
 
 int SimCommands::Run(std::ostream& out, std::ostream& err) {
@@ -691,6 +875,7 @@ int SimCommands::Run(std::ostream& out, std::ostream& err) {
   if (s.contact->parsed()) return s.RunContact(out, err);
   if (s.edge->parsed()) return s.RunEdge(out, err);
   if (s.pencil->parsed()) return s.RunPencil(out, err);
+  if (s.flip->parsed()) return s.RunFlip(out, err);
   if (!(s.duration_s > 0 && s.duration_s <= 600)) {
     err << "error: --duration-s: must be in (0, 600]\n";
     return kExitBadInput;

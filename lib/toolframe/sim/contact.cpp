@@ -14,6 +14,7 @@
 #include "toolframe/control/prioritized.h"
 #include "toolframe/control/tactile_servo.h"
 #include "toolframe/control/tasks.h"
+#include "toolframe/sim/arm_loop.h"
 #include "toolframe/sim/scene.h"
 #include "toolframe/tactile/array.h"
 #include "toolframe/tactile/features.h"
@@ -23,26 +24,6 @@ namespace {
 
 const auto& Num = XmlNumber;
 const auto& Vec = XmlVector;
-
-// The start of every tactile scenario: sim reach's start (the palm pointing down).
-Eigen::VectorXd StartQ() {
-  Eigen::VectorXd q0(7);
-  q0 << -0.6, 0.5, 0.0, -1.5, 0.0, 1.14, 0.0;
-  return q0;
-}
-
-// One control cycle's joint velocities: the sensor's twist as the top task, the joint limits
-// (eq. 5, p = 4) below it, scaled into the velocity limits.
-Eigen::VectorXd CommandTwist(const control::SerialArm& arm, const Eigen::VectorXd& q,
-                             const control::Pose& hand_from_sensor, const control::Twist& v) {
-  std::vector<control::Task> tasks;
-  tasks.push_back(control::SensorTwistTask(arm, q, hand_from_sensor, v));
-  tasks.push_back({"joint limits", Eigen::MatrixXd::Identity(7, 7),
-                   -0.2 * control::JointLimitGradient(q, arm.limits(), 4)});
-  Eigen::VectorXd q_dot = control::SolvePrioritized(tasks, 7).q_dot;
-  control::ClampJointVelocity(&q_dot, arm.limits().velocity);
-  return q_dot;
-}
 
 // The array at the flange: a flat pad (8.4 cm square, its face 2.5 cm from the flange), drawn
 // but not colliding in MuJoCo. The contact is the foam's (FoamContact below), applied to the pad
@@ -226,18 +207,6 @@ std::string ObjectXml(ContactObject o, const Eigen::Vector3d& top, double yaw) {
   return "";
 }
 
-double Mean(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0 : s / static_cast<double>(v.size());
-}
-double Std(const std::vector<double>& v) {
-  const double m = Mean(v);
-  double s = 0;
-  for (double x : v) s += (x - m) * (x - m);
-  return v.size() < 2 ? 0 : std::sqrt(s / static_cast<double>(v.size() - 1));
-}
-
 // The per-step and per-cycle halves of the tactile loop, shared by the scenarios: the foam's
 // wrench on the pad (and its loads, summed per 1 mm point over the cycle), and the cycle's image
 // (the loads averaged over its steps: the sensor integrates over its sampling period; spread by
@@ -302,7 +271,7 @@ ContactResult RunContact(const ContactOptions& o) {
   // moved by up to max_offset_m in a random direction and turned by a random yaw, its top 1.5 cm
   // below the sensing plane.
   const control::SerialArm arm = control::KukaLwr4();
-  Eigen::VectorXd q0 = StartQ();
+  Eigen::VectorXd q0 = TactileStartQ();
   control::Pose hand_from_sensor;
   hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
   const control::Pose sensor0 = arm.BaseFromPalm(q0) * hand_from_sensor;
@@ -423,7 +392,7 @@ EdgeResult RunEdge(const EdgeOptions& o) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const control::SerialArm arm = control::KukaLwr4();
-  Eigen::VectorXd q0 = StartQ();
+  Eigen::VectorXd q0 = TactileStartQ();
   control::Pose hand_from_sensor;
   hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
   // The array levelled to the table first (the experimenter's set-up: sim reach's start tilts it
