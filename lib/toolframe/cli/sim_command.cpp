@@ -333,6 +333,14 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
   s.flip->add_option("--kp-vision", s.flip_options.kp_vision, "Eq. (3)'s k_Pv, 1/s")
       ->capture_default_str();
   s.flip
+      ->add_option("--kp-roll", s.flip_options.kp_roll,
+                   "Eq. (1) gain: the contact's x to the roll w_z, rad/s per m")
+      ->capture_default_str();
+  s.flip
+      ->add_option("--kp-tilt", s.flip_options.kp_tilt,
+                   "Eq. (1) gain: the contact's z to the tilt w_x, rad/s per m")
+      ->capture_default_str();
+  s.flip
       ->add_option("--normal-noise-deg", s.flip_options.normal_noise_deg,
                    "The tracker's normal noise face-on, deg")
       ->capture_default_str();
