@@ -98,6 +98,14 @@ add_test(NAME toolframe_e2e_sim_edge
           $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_edge)
 set_tests_properties(toolframe_e2e_sim_edge PROPERTIES LABELS "e2e" TIMEOUT 120)
 
+# The recording chain of paper 1 sec. 5: sim pencil records its exploration as a tactile dataset,
+# `dataset validate` accepts it, `tactile learn` learns the map from it, and sim pencil drawing with
+# that map file gives the very trace of the in-memory map (the map's JSON round trip is exact).
+add_test(NAME toolframe_e2e_sim_pencil_record_learn_replay
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" sim pencil --out \"$1/mem\" --trials 1 --seed 5 --record \"$1/rec\" && \"$0\" dataset validate \"$1/rec\" && \"$0\" tactile learn --dataset \"$1/rec\" --out \"$1/map.json\" && \"$0\" sim pencil --out \"$1/file\" --trials 1 --seed 5 --map \"$1/map.json\" && cmp \"$1/mem/trace.csv\" \"$1/file/trace.csv\""
+          $<TARGET_FILE:toolframe> ${CMAKE_CURRENT_BINARY_DIR}/e2e_sim_pencil_rec)
+set_tests_properties(toolframe_e2e_sim_pencil_record_learn_replay PROPERTIES LABELS "e2e" TIMEOUT 120)
+
 # sim flip: two flaps (seeds 1-2) are turned to 80 deg with the contact kept, near the pad's
 # centre and the normal aligned (exit 0); without any rolling (the ablation) the contact runs off
 # the pad before the goal (exit 1, no trial keeps it); a bad option is exit 2 with nothing written.

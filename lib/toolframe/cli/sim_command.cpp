@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "toolframe/cli/app.h"
+#include "toolframe/control/tactile_map.h"
 #include "toolframe/control/tool_chain.h"
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
@@ -60,6 +61,7 @@ struct SimCommands::State {
   int RunFlip(std::ostream& out, std::ostream& err) const;
   sim::PencilOptions pencil_options;
   int pencil_trials = 20;
+  std::string pencil_record, pencil_map;
   int RunPencil(std::ostream& out, std::ostream& err) const;
   sim::EdgeOptions edge_options;
   int edge_trials = 5;
@@ -308,6 +310,12 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
       ->capture_default_str();
   s.pencil->add_option("--control-hz", s.pencil_options.control_hz, "Eq. (10)'s rate")
       ->capture_default_str();
+  s.pencil->add_option("--record", s.pencil_record,
+                       "Write the first trial's exploration here as a tactile dataset (the input "
+                       "of `toolframe tactile learn`)");
+  s.pencil->add_option("--map", s.pencil_map,
+                       "Draw with this map file (`toolframe tactile learn`'s) instead of the one "
+                       "learnt in memory; a map fits one grasp: use it with that trial's --seed");
   s.flip = sim->add_subcommand(
       "flip",
       "Paper 3 sec. III-A: the curved fingertip flips a hinged flap, keeping the contact (eq. 1) "
@@ -504,16 +512,51 @@ int SimCommands::State::RunPencil(std::ostream& out, std::ostream& err) const {
   }
   std::vector<sim::PencilResult> results;
   try {
+    sim::PencilOptions base = pencil_options;
+    if (!pencil_map.empty()) base.map = control::ReadTactileMap(pencil_map);
     for (int trial = 0; trial < pencil_trials; ++trial) {
-      sim::PencilOptions o = pencil_options;
+      sim::PencilOptions o = base;
       o.seed = pencil_options.seed + static_cast<std::uint64_t>(trial);
       results.push_back(sim::RunPencil(o));
     }
-  } catch (const std::invalid_argument& e) {
-    err << "error: " << e.what() << "\n";
-    return kExitBadInput;
+  } catch (const std::exception& e) {
+    return Refused(e, err);
   }
   if (!MakeOutput(out_dir, err)) return kExitBadInput;
+  if (!pencil_record.empty()) {
+    // The first trial's exploration in the dataset contract (docs/dataset-format.md): one tactile
+    // sensor of 2 x 4 values (pad 0's 2 x 2, then pad 1's), the commanded height as the action.
+    const sim::PencilResult& first = results.front();
+    nlohmann::ordered_json frames = nlohmann::ordered_json::array();
+    for (Eigen::Index t = 0; t < first.exploration_readings.rows(); ++t) {
+      std::vector<double> values(first.exploration_readings.cols());
+      for (Eigen::Index k = 0; k < first.exploration_readings.cols(); ++k)
+        values[static_cast<std::size_t>(k)] = first.exploration_readings(t, k);
+      std::ostringstream id;
+      id << "probe-" << t;
+      frames.push_back({{"id", id.str()},
+                        {"timestamp_ns", static_cast<long long>(t) * 100000000LL},
+                        {"sensor", "gripper"},
+                        {"tactile", {{"gripper", values}}},
+                        {"action", {first.exploration_actions(t, 0)}}});
+    }
+    nlohmann::ordered_json dataset = {
+        {"format", "toolframe.dataset/1"},
+        {"name", "sim pencil exploration, seed " + std::to_string(pencil_options.seed)},
+        {"sensors",
+         {{"gripper",
+           {{"type", "tactile"},
+            {"layout", {{"rows", 2}, {"cols", 4}, {"pitch_m", 0.01}}},
+            {"units", "N"}}}}},
+        {"frames", frames}};
+    std::error_code ec;
+    fs::create_directories(pencil_record, ec);
+    if (ec) {
+      err << "error: " << pencil_record << ": cannot create the folder: " << ec.message() << "\n";
+      return kExitBadInput;
+    }
+    WriteFileAtomic(fs::path(pencil_record) / "dataset.json", dataset.dump(1) + "\n");
+  }
   nlohmann::ordered_json trials = nlohmann::ordered_json::array();
   int kept = 0, within = 0;
   double rms = 0, min_force = 1e9, max_force = 0, max_abs_slope = 0;
@@ -543,14 +586,17 @@ int SimCommands::State::RunPencil(std::ostream& out, std::ostream& err) const {
   nlohmann::ordered_json report;
   report["format"] = "toolframe.sim-report/1";
   report["scenario"] = "pencil";
-  report["setup"] = {{"gripper", "two 2 x 2 force-sensor arrays, 8 mm sensors at 10 mm"},
-                     {"max_slope_deg", pencil_options.max_slope_deg},
-                     {"stroke_m", pencil_options.stroke_m},
-                     {"speed_m_per_s", pencil_options.speed},
-                     {"control_hz", pencil_options.control_hz},
-                     {"bump_height_m", pencil_options.bump_height_m},
-                     {"max_force_n", pencil_options.max_force_n},
-                     {"seed", pencil_options.seed}};
+  report["setup"] = {
+      {"gripper", "two 2 x 2 force-sensor arrays, 8 mm sensors at 10 mm"},
+      {"max_slope_deg", pencil_options.max_slope_deg},
+      {"stroke_m", pencil_options.stroke_m},
+      {"speed_m_per_s", pencil_options.speed},
+      {"control_hz", pencil_options.control_hz},
+      {"bump_height_m", pencil_options.bump_height_m},
+      {"max_force_n", pencil_options.max_force_n},
+      {"seed", pencil_options.seed},
+      {"map",
+       pencil_map.empty() ? std::string("learnt from each trial's exploration") : pencil_map}};
   report["metrics"] = {{"trials", n},
                        {"contact_kept_trials", kept},
                        {"within_limit_trials", within},

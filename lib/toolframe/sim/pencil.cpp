@@ -201,7 +201,13 @@ PencilResult RunPencil(const PencilOptions& o) {
     actions(t, 0) = zt;
     r.target_force_n += f / 60;
   }
-  const control::TactileMap map = control::LearnTactileMap(readings, actions);
+  r.exploration_readings = readings;
+  r.exploration_actions = actions;
+  const control::TactileMap map = o.map ? *o.map : control::LearnTactileMap(readings, actions);
+  if (map.sensor_mean.size() != readings.cols() || map.jacobian.cols() != actions.cols())
+    throw std::invalid_argument(
+        "sim pencil: the map is for " + std::to_string(map.sensor_mean.size()) + " readings and " +
+        std::to_string(map.jacobian.cols()) + " action(s); the gripper has 8 and 1");
   r.explained = map.eigenvalues[0] / std::max(map.eigenvalues.sum(), 1e-300);
   r.fit_r2 = map.fit_r2;
   // 3. Drawing: the hand moves along x at `speed`; every control step eq. (10) sets its height

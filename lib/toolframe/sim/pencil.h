@@ -8,7 +8,10 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <vector>
+
+#include "toolframe/control/tactile_map.h"
 
 namespace toolframe::sim {
 
@@ -21,6 +24,10 @@ struct PencilOptions {
   double control_hz = 20.0;          // eq. (10)'s rate (paper 1 sampled at 2 Hz, moving slower)
   double bump_height_m = 0.003, bump_width_m = 0.02;  // across the stroke's middle
   double max_force_n = 5.0;  // "presses beyond a limit": the tip force must stay below this
+  // When given, the stroke runs on this map (e.g. `toolframe tactile learn`'s, from a recorded
+  // exploration) instead of the one learnt from this trial's exploration; the exploration still
+  // runs (it sets the start and the target force the report compares with).
+  std::optional<control::TactileMap> map;
 };
 
 struct PencilSample {
@@ -44,6 +51,9 @@ struct PencilResult {
   bool within_limit = false;           // and below max_force_n
   int slip_flags = 0;                  // control steps the map's slip test fired
   std::vector<PencilSample> trace;     // every control step of the drawing
+  // The exploration as recorded: 60 samples of the 8 readings (pad 0's 2 x 2, then pad 1's) and
+  // the commanded height, 0.1 s apart.
+  Eigen::MatrixXd exploration_readings, exploration_actions;
 };
 
 // Throws std::invalid_argument for bad options; std::runtime_error when MuJoCo cannot load the
