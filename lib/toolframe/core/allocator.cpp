@@ -1,5 +1,8 @@
 #include "toolframe/core/allocator.h"
 
+#include <cstdlib>  // defines __GLIBC__ (via <features.h>) on glibc; without a libc header
+                    // first, the test below was always false and this function did nothing
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
