@@ -99,21 +99,27 @@ Twist TactileServo::Step(const Eigen::VectorXd& feature_error, const Twist& exte
   return options_.projector.cwiseProduct(options_.inverse_jacobian * u) + external;
 }
 
-Task SensorTwistTask(const ArmModel& arm, const Eigen::VectorXd& q, const Pose& hand_from_sensor,
-                     const Twist& twist_in_sensor) {
+Jacobian SensorJacobian(const ArmModel& arm, const Eigen::VectorXd& q,
+                        const Pose& hand_from_sensor) {
   const Pose base_from_palm = arm.BaseFromPalm(q);
   const Pose base_from_sensor = base_from_palm * hand_from_sensor;
-  // Eq. (14): the spatial twist (the velocity of the point at the base origin), then the velocity
-  // of the sensor's origin, v_o = v + w x p, which is what a point Jacobian predicts.
-  const Twist spatial = Adjoint(base_from_sensor) * twist_in_sensor;
-  Twist at_sensor = spatial;
-  at_sensor.head<3>() += spatial.tail<3>().cross(base_from_sensor.translation);
   const Jacobian palm = arm.PalmJacobian(q);
   Jacobian j = palm;
   // The sensor origin moves with the palm: v_s = v_palm + w x (p_s - p_palm).
   const Eigen::Vector3d lever = base_from_sensor.translation - base_from_palm.translation;
   for (int c = 0; c < j.cols(); ++c) j.block<3, 1>(0, c) += palm.block<3, 1>(3, c).cross(lever);
-  return Task{"sensor-twist", j, at_sensor};
+  return j;
+}
+
+Task SensorTwistTask(const ArmModel& arm, const Eigen::VectorXd& q, const Pose& hand_from_sensor,
+                     const Twist& twist_in_sensor) {
+  const Pose base_from_sensor = arm.BaseFromPalm(q) * hand_from_sensor;
+  // Eq. (14): the spatial twist (the velocity of the point at the base origin), then the velocity
+  // of the sensor's origin, v_o = v + w x p, which is what a point Jacobian predicts.
+  const Twist spatial = Adjoint(base_from_sensor) * twist_in_sensor;
+  Twist at_sensor = spatial;
+  at_sensor.head<3>() += spatial.tail<3>().cross(base_from_sensor.translation);
+  return Task{"sensor-twist", SensorJacobian(arm, q, hand_from_sensor), at_sensor};
 }
 
 }  // namespace toolframe::control

@@ -72,6 +72,11 @@ class TactileServo {
   Pid pid_;
 };
 
+// The sensor origin's 6 x n Jacobian (base frame): the palm's, its linear part moved to the point
+// hand_from_sensor.
+Jacobian SensorJacobian(const ArmModel& arm, const Eigen::VectorXd& q,
+                        const Pose& hand_from_sensor);
+
 // The sensor frame's twist as a task of the prioritised solver: J is the sensor origin's 6 x n
 // Jacobian (the palm's moved to the point hand_from_sensor), velocity = Ad(T_bs) V_s re-expressed
 // about the sensor's origin (the solver's Jacobians give a point's linear velocity, so the twist

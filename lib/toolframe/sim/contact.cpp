@@ -217,8 +217,7 @@ void ApplyFoam(const control::SerialArm& arm, const Eigen::VectorXd& q, const Ei
                const control::Pose& hand_from_sensor, const ObjectShape& shape, int pad_body,
                mjData* d, CycleLoads* cycle_loads) {
   const control::Pose base_from_sensor = arm.BaseFromPalm(q) * hand_from_sensor;
-  const control::Jacobian j =
-      control::SensorTwistTask(arm, q, hand_from_sensor, control::Twist::Zero()).jacobian;
+  const control::Jacobian j = control::SensorJacobian(arm, q, hand_from_sensor);
   const Eigen::Vector3d velocity = (j * qv).head<3>();
   const Eigen::Vector3d com(d->xipos[3 * pad_body], d->xipos[3 * pad_body + 1],
                             d->xipos[3 * pad_body + 2]);

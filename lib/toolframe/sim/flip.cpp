@@ -301,8 +301,7 @@ FlipResult RunFlip(const FlipOptions& o) {
     Eigen::VectorXd q(7), qv(7);
     for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
     const control::Pose s = arm.BaseFromPalm(q) * hand_from_sensor;
-    const control::Jacobian j =
-        control::SensorTwistTask(arm, q, hand_from_sensor, control::Twist::Zero()).jacobian;
+    const control::Jacobian j = control::SensorJacobian(arm, q, hand_from_sensor);
     const Eigen::Matrix<double, 6, 1> sv = j * qv;
     flap.hinge = Eigen::Vector3d(d->xpos[3 * flap_body], d->xpos[3 * flap_body + 1],
                                  d->xpos[3 * flap_body + 2]);
