@@ -1,7 +1,6 @@
 #include "toolframe/sim/pencil.h"
 
 #include <mujoco/mujoco.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -11,7 +10,6 @@
 #include <string>
 
 #include "toolframe/control/tactile_map.h"
-#include "toolframe/core/atomic_file.h"
 #include "toolframe/sim/scene.h"
 
 namespace toolframe::sim {
@@ -152,14 +150,8 @@ PencilResult RunPencil(const PencilOptions& o) {
       "5e-7\"/><geom type=\"capsule\" fromto=\"0 0 0 0 0 -0.14\" size=\"0.004\" contype=\"0\" "
       "conaffinity=\"0\"/><geom name=\"tip\" type=\"sphere\" pos=\"0 0 -0.15\" size=\"0.0005\" "
       "friction=\"0.1 0.005 0.0001\" solref=\"0.01 1\"/></body></body></worldbody></mujoco>";
-  const std::filesystem::path temp = std::filesystem::temp_directory_path() /
-                                     ("toolframe-pencil-" + std::to_string(::getpid()) + ".xml");
-  WriteFileAtomic(temp, xml);
   PencilScene s;
-  char error[1000] = "";
-  s.m = mj_loadXML(temp.string().c_str(), nullptr, error, sizeof(error));
-  std::filesystem::remove(temp);
-  if (!s.m) throw std::runtime_error(std::string("sim pencil: MuJoCo: ") + error);
+  s.m = LoadModelFromXml(xml, "sim pencil's scene");
   s.d = mj_makeData(s.m);
   s.hand = s.m->body_mocapid[mj_name2id(s.m, mjOBJ_BODY, "hand")];
   s.pencil = mj_name2id(s.m, mjOBJ_BODY, "pencil");

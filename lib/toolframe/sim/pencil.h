@@ -56,8 +56,8 @@ struct PencilResult {
   Eigen::MatrixXd exploration_readings, exploration_actions;
 };
 
-// Throws std::invalid_argument for bad options; std::runtime_error when MuJoCo cannot load the
-// scene.
+// Throws std::invalid_argument for bad options (and a map of the wrong size), InputError when
+// MuJoCo cannot load the scene, std::runtime_error when the tip never reaches the surface.
 PencilResult RunPencil(const PencilOptions& options);
 
 }  // namespace toolframe::sim

@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -11,7 +12,20 @@
 #include "toolframe/core/error.h"
 
 namespace toolframe::sim {
-namespace {}  // namespace
+
+mjModel_* LoadModelFromXml(const std::string& xml, const std::string& source) {
+  static std::atomic<unsigned> counter{0};
+  const std::filesystem::path temp =
+      std::filesystem::temp_directory_path() /
+      ("toolframe-scene-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".xml");
+  WriteFileAtomic(temp, xml);
+  char error[1000] = "";
+  mjModel* model = mj_loadXML(temp.string().c_str(), nullptr, error, sizeof(error));
+  std::error_code ignored;
+  std::filesystem::remove(temp, ignored);
+  if (!model) throw InputError(source, "", std::string("MuJoCo: ") + error);
+  return model;
+}
 
 std::string XmlNumber(double x) {
   std::ostringstream s;
@@ -68,14 +82,7 @@ Scene::Scene(const SceneSpec& spec) {
   const std::size_t end = xml.find("</worldbody>");
   if (end == std::string::npos) throw InputError(file.string(), "", "no </worldbody>");
   xml.insert(end, world);
-  // MuJoCo 2.2 loads models from files: the scene goes through a temporary file.
-  const std::filesystem::path temp = std::filesystem::temp_directory_path() /
-                                     ("toolframe-scene-" + std::to_string(::getpid()) + ".xml");
-  WriteFileAtomic(temp, xml);
-  char error[1000] = "";
-  model_ = mj_loadXML(temp.string().c_str(), nullptr, error, sizeof(error));
-  std::filesystem::remove(temp);
-  if (!model_) throw InputError(file.string(), "", std::string("MuJoCo: ") + error);
+  model_ = LoadModelFromXml(xml, file.string());
   data_ = mj_makeData(model_);
 }
 

@@ -35,6 +35,10 @@ struct SceneSpec {
 std::string XmlNumber(double x);
 std::string XmlVector(const Eigen::Vector3d& v);
 
+// A MuJoCo model from MJCF text (MuJoCo 2.2 loads models from files only: the text goes through a
+// temporary file, unique per call). Throws InputError naming `source` and MuJoCo's message.
+mjModel_* LoadModelFromXml(const std::string& xml, const std::string& source);
+
 // The robots/ folder of the source tree this binary was built from.
 std::filesystem::path DefaultRobotsDir();
 
