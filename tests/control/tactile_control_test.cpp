@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -79,6 +80,32 @@ TEST(TactileServo, WrapHalfPiAndTheFingertipMatrixAsPrinted) {
   EXPECT_EQ(f.row(0), (Eigen::Matrix<double, 1, 6>() << 1, 0, 1, 0, 0, 0).finished());
   EXPECT_EQ(f.row(5), (Eigen::Matrix<double, 1, 6>() << -1, 0, 0, 0, 0, 0).finished());
   EXPECT_EQ(f.cwiseAbs().sum(), 8.0);
+}
+
+// Eq. (3) integrated: a sensor whose normal starts 60 degrees from the target (a random sensor
+// pose and target, seeded) ends aligned with it, and the angle falls monotonically; the printed
+// direction n x n_f is what turns n toward n_f. Tolerance 1e-3 rad after 10 s at gain 2 (the angle
+// decays about as exp(-2 t): 1e-9 would be reached; the Euler steps of 1 ms leave ~1e-6).
+TEST(TactileServo, AlignNormalTwistTurnsTheNormalOntoTheTarget) {
+  std::mt19937 rng(31);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Pose s;
+  s.rotation = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized().toRotationMatrix();
+  const Eigen::Vector3d axis_in_sensor = Eigen::Vector3d::UnitY();  // the pad's normal
+  const Eigen::Vector3d start = s.rotation * axis_in_sensor;
+  const Eigen::Vector3d target = Eigen::AngleAxisd(M_PI / 3, start.unitOrthogonal()) * start;
+  double last = M_PI;
+  for (int i = 0; i < 10000; ++i) {
+    const Eigen::Vector3d n = s.rotation * axis_in_sensor;
+    // atan2, not acos: acos near 1 carries ~1e-8 of rounding; monotonic within 1e-10.
+    const double angle = std::atan2(n.cross(target).norm(), n.dot(target));
+    ASSERT_LE(angle, last + 1e-10) << "step " << i;
+    last = angle;
+    const Twist v = AlignNormalTwist(s, n, target, 2.0);
+    EXPECT_EQ(v.head<3>().norm(), 0.0);
+    s.rotation = s.rotation * Exp(v.tail<3>() * 0.001);  // the twist is in the sensor frame
+  }
+  EXPECT_LT(last, 1e-3);
 }
 
 TEST(TactileServo, AdjointMovesATwistLikeTheRigidMotionDoes) {

@@ -330,6 +330,9 @@ SimCommands::SimCommands(CLI::App& app) : state_(std::make_unique<State>()) {
                    "w_z), none")
       ->check(CLI::IsMember({"vision", "tactile", "none"}))
       ->capture_default_str();
+  s.flip->add_flag(
+      "--rate-feedforward", s.flip_options.rate_feedforward,
+      "toolframe's addition to eq. 3: the flap's rate (eq. 6) fed forward to the roll");
   s.flip->add_flag("--no-centring", s.flip_no_centring,
                    "Phase 2 keeps the start's 10-25 deg misalignment (eq. 3 removes it)");
   s.flip
@@ -826,6 +829,7 @@ int SimCommands::State::RunFlip(std::ostream& out, std::ostream& err) const {
       {"push_speed_m_per_s", base.push_speed},
       {"goal_deg", base.goal_deg},
       {"kp_vision", base.kp_vision},
+      {"rate_feedforward", base.rate_feedforward},
       {"camera_hz", base.camera_hz},
       {"normal_noise_deg", base.normal_noise_deg},
       {"seed", base.seed},

@@ -99,6 +99,13 @@ Twist TactileServo::Step(const Eigen::VectorXd& feature_error, const Twist& exte
   return options_.projector.cwiseProduct(options_.inverse_jacobian * u) + external;
 }
 
+Twist AlignNormalTwist(const Pose& base_from_sensor, const Eigen::Vector3d& normal,
+                       const Eigen::Vector3d& target_normal, double gain) {
+  Twist v = Twist::Zero();
+  v.tail<3>() = gain * base_from_sensor.rotation.transpose() * normal.cross(target_normal);
+  return v;
+}
+
 Jacobian SensorJacobian(const ArmModel& arm, const Eigen::VectorXd& q,
                         const Pose& hand_from_sensor) {
   const Pose base_from_palm = arm.BaseFromPalm(q);

@@ -33,6 +33,13 @@ Eigen::Matrix<double, 6, 4> FlatArrayInverseJacobian();
 // angle error) as printed.
 Eigen::Matrix<double, 6, 6> FingertipInverseJacobian();
 
+// Paper 3 eq. (3): the visual servo's angular velocity in the sensor frame, w = k R_w^s (n x n_f),
+// turning the sensor's normal n (base frame) toward the target normal n_f (base frame; both unit):
+// its stable point is n = n_f (docs/tactile.md: the text's "orthogonal" cannot be eq. 3's fixed
+// point). The linear part is 0, as printed.
+Twist AlignNormalTwist(const Pose& base_from_sensor, const Eigen::Vector3d& normal,
+                       const Eigen::Vector3d& target_normal, double gain);
+
 // Eq. (14): the adjoint of T_gs = (R, p), mapping a twist in the sensor frame (about its origin) to
 // the base frame (about the base origin): [R, p^ R; 0, R].
 Eigen::Matrix<double, 6, 6> Adjoint(const Pose& base_from_sensor);

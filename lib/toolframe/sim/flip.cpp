@@ -261,6 +261,7 @@ FlipResult RunFlip(const FlipOptions& o) {
   articulation::FlapAngleFilter filter(articulation::AngleFilterOptions{});
   Eigen::Vector3d nf0 = Eigen::Vector3d::Zero(), nf = -n_face0, last_true = -n_face0;
   int nf0_frames = 0;
+  double last_rate = 0;  // eq. 6's theta_dot at the last camera frame, rad/s
   bool visible = true;
   std::vector<Eigen::Vector3d> contact_history;  // world, per camera frame
   Eigen::Vector3d last_contact = contact0;       // the last measured contact point (world)
@@ -358,6 +359,7 @@ FlipResult RunFlip(const FlipOptions& o) {
             rate = articulation::AngularVelocity(contact_history.back(),
                                                  slope / spread * o.camera_hz, k_est, h_est);
           }
+          last_rate = rate;
           filter.Predict(rate, 1.0 / o.camera_hz);
           if (visible)
             filter.Update(articulation::SignedAngle(nf0, measured, k_est), sigma * sigma);
@@ -417,7 +419,8 @@ FlipResult RunFlip(const FlipOptions& o) {
           // Eq. 3: w = k_Pv R_w^s (n x n_f), masked by P_vis = diag(0, 0, 0, 0, 0, 1).
           // The roll rate is capped (a large start misalignment would otherwise roll faster than
           // the arm follows, lifting the contact off).
-          const Eigen::Vector3d w = o.kp_vision * s.rotation.transpose() * n.cross(nf);
+          Eigen::Vector3d w = control::AlignNormalTwist(s, n, nf, o.kp_vision).tail<3>();
+          if (o.rate_feedforward) w += last_rate * (s.rotation.transpose() * k_est);
           external[5] = std::clamp(w.z(), -o.max_roll_rate, o.max_roll_rate);
         }
         v = flip_servo.Step(error, external, cycle * dt);

@@ -36,6 +36,9 @@ struct FlipOptions {
   // (rad/s per m), its z to the tilt (rad/s per m), the normal force (m/s per N); eq. 3's k_Pv.
   double kp_roll = 100.0, kp_tilt = 20.0, kp_force = 0.005, kp_vision = 3.0;
   double max_roll_rate = 0.3;  // eq. 3's roll, rad/s at most
+  // toolframe's addition (off: the paper's eq. 3 is P only and lags the flap by theta_dot / k_Pv):
+  // the flap's rate from eq. 6 added to the roll about the estimated hinge axis.
+  bool rate_feedforward = false;
   // The tracker model: 30 Hz, one frame late, this noise face-on (growing as 1/cos toward
   // edge-on), blind within edge_on_deg of edge-on.
   double camera_hz = 30.0, normal_noise_deg = 1.0, edge_on_deg = 8.0;
