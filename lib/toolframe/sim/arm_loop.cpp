@@ -1,11 +1,27 @@
 #include "toolframe/sim/arm_loop.h"
 
+#include <mujoco/mujoco.h>
+
 #include <cmath>
 
 #include "toolframe/control/prioritized.h"
 #include "toolframe/control/tasks.h"
 
 namespace toolframe::sim {
+
+void ReadJoints(const mjData_* d, Eigen::VectorXd* q, Eigen::VectorXd* qv) {
+  q->resize(7);
+  qv->resize(7);
+  for (int i = 0; i < 7; ++i) (*q)[i] = d->qpos[i], (*qv)[i] = d->qvel[i];
+}
+
+void ServoJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qv, const Eigen::VectorXd& q_dot,
+                 double dt, Eigen::VectorXd* q_des, mjData_* d) {
+  const double kp = 400, kd = 40;
+  *q_des += q_dot * dt;
+  for (int i = 0; i < 7; ++i)
+    d->ctrl[i] = kp * ((*q_des)[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+}
 
 Eigen::VectorXd TactileStartQ() {
   Eigen::VectorXd q0(7);

@@ -9,7 +9,18 @@
 #include "toolframe/control/arm.h"
 #include "toolframe/control/tactile_servo.h"
 
+struct mjData_;
+
 namespace toolframe::sim {
+
+// The arm's joint state: the first 7 entries of MuJoCo's qpos and qvel.
+void ReadJoints(const mjData_* d, Eigen::VectorXd* q, Eigen::VectorXd* qv);
+
+// The joint servo every scenario runs: the commanded velocities q_dot integrated over dt into the
+// position target *q_des, tracked by a PD (400 Nm/rad, 40 Nm s/rad) over MuJoCo's bias forces
+// (gravity and Coriolis compensation), written to d->ctrl.
+void ServoJoints(const Eigen::VectorXd& q, const Eigen::VectorXd& qv, const Eigen::VectorXd& q_dot,
+                 double dt, Eigen::VectorXd* q_des, mjData_* d);
 
 // The start of every tactile scenario: sim reach's start (the palm pointing down).
 Eigen::VectorXd TactileStartQ();

@@ -306,7 +306,6 @@ ContactResult RunContact(const ContactOptions& o) {
 
   const double dt = m->opt.timestep;
   const int cycle = std::max(1, static_cast<int>(std::lround(0.004 / dt)));  // 250 Hz
-  const double kp = 400, kd = 40;
   Eigen::VectorXd q_des = q0, q_dot = Eigen::VectorXd::Zero(7);
   ContactResult r;
   r.object = ContactObjectName(o.object);
@@ -318,8 +317,8 @@ ContactResult RunContact(const ContactOptions& o) {
     const double t = step * dt;
     if (servoing && t - contact_at > o.servo_s) break;
     if (!servoing && t > approach_limit_s) break;
-    Eigen::VectorXd q(7), qv(7);
-    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    Eigen::VectorXd q, qv;
+    ReadJoints(d, &q, &qv);
     if (step % cycle == 0) {
       const tactile::ArrayFeatures f = SenseCycle(&cycle_loads, cycle, g, sensor, cal, &noise);
       const double smoothed = f.contact ? smooth.Add(f.pressure_kpa) : 0.0;
@@ -347,9 +346,7 @@ ContactResult RunContact(const ContactOptions& o) {
       }
       q_dot = CommandTwist(arm, q, hand_from_sensor, v);
     }
-    q_des += q_dot * dt;
-    for (int i = 0; i < 7; ++i)
-      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    ServoJoints(q, qv, q_dot, dt, &q_des, d);
     ApplyFoam(arm, q, qv, hand_from_sensor, shape, pad_body, d, &cycle_loads);
     mj_step(m, d);
   }
@@ -469,7 +466,6 @@ EdgeResult RunEdge(const EdgeOptions& o) {
 
   const double dt = m->opt.timestep;
   const int cycle = std::max(1, static_cast<int>(std::lround(0.004 / dt)));
-  const double kp = 400, kd = 40;
   Eigen::VectorXd q_des = q0, q_dot = Eigen::VectorXd::Zero(7);
   bool servoing = false;
   double contact_at = 0;
@@ -480,8 +476,8 @@ EdgeResult RunEdge(const EdgeOptions& o) {
     const double t = step * dt;
     if (servoing && t - contact_at > o.duration_s) break;
     if (!servoing && t > 10.0) break;
-    Eigen::VectorXd q(7), qv(7);
-    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    Eigen::VectorXd q, qv;
+    ReadJoints(d, &q, &qv);
     const control::Pose base_from_sensor = arm.BaseFromPalm(q) * hand_from_sensor;
     if (step % cycle == 0) {
       cable.Near(base_from_sensor.translation, 0.08);
@@ -532,9 +528,7 @@ EdgeResult RunEdge(const EdgeOptions& o) {
       }
       q_dot = CommandTwist(arm, q, hand_from_sensor, v);
     }
-    q_des += q_dot * dt;
-    for (int i = 0; i < 7; ++i)
-      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    ServoJoints(q, qv, q_dot, dt, &q_des, d);
     ApplyFoam(arm, q, qv, hand_from_sensor, cable, pad_body, d, &cycle_loads);
     mj_step(m, d);
   }

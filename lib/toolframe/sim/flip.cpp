@@ -286,7 +286,6 @@ FlipResult RunFlip(const FlipOptions& o) {
   const double dt = m->opt.timestep;
   const int cycle = std::max(1, static_cast<int>(std::lround(0.004 / dt)));  // 250 Hz
   const int camera_every = std::max(1, static_cast<int>(std::lround(1.0 / (o.camera_hz * dt))));
-  const double kp = 400, kd = 40;
   Eigen::VectorXd q_des = q0, q_dot = Eigen::VectorXd::Zero(7);
   int phase = 1;
   double phase_at = 0, lost_since = -1;
@@ -299,8 +298,8 @@ FlipResult RunFlip(const FlipOptions& o) {
     const double t = step * dt;
     if (phase == 1 && t > 5.0) break;  // never touched
     if (phase == 3 && t - phase_at > o.time_limit_s) break;
-    Eigen::VectorXd q(7), qv(7);
-    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    Eigen::VectorXd q, qv;
+    ReadJoints(d, &q, &qv);
     const control::Pose s = arm.BaseFromPalm(q) * hand_from_sensor;
     const control::Jacobian j = control::SensorJacobian(arm, q, hand_from_sensor);
     const Eigen::Matrix<double, 6, 1> sv = j * qv;
@@ -454,9 +453,7 @@ FlipResult RunFlip(const FlipOptions& o) {
       if (f.contact) last_contact = s * f.contact_m;
       q_dot = CommandTwist(arm, q, hand_from_sensor, v);
     }
-    q_des += q_dot * dt;
-    for (int i = 0; i < 7; ++i)
-      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    ServoJoints(q, qv, q_dot, dt, &q_des, d);
     mj_step(m, d);
   }
   r.final_flap_deg = d->qpos[hinge_q] / kDeg;

@@ -12,6 +12,7 @@
 #include "toolframe/control/tasks.h"
 #include "toolframe/control/tool_chain.h"
 #include "toolframe/core/error.h"
+#include "toolframe/sim/arm_loop.h"
 #include "toolframe/sim/scene.h"
 
 namespace toolframe::sim {
@@ -82,7 +83,6 @@ ReachResult RunReach(const ReachOptions& o) {
   const double dt = m->opt.timestep;
   const int steps = static_cast<int>(std::lround(o.duration_s / dt));
   const int control_every = std::max(1, static_cast<int>(std::lround(0.002 / dt)));
-  const double kp = 400, kd = 40;       // joint PD on the integrated command, Nm/rad, Nm s/rad
   const double margin = 5 * kPi / 180;  // the command stays this far inside every range
   Eigen::VectorXd q_des = o.q0, q_dot = Eigen::VectorXd::Zero(7);
   ReachResult r;
@@ -92,8 +92,8 @@ ReachResult RunReach(const ReachOptions& o) {
   Eigen::Vector3d last_tip = (arm.BaseFromPalm(o.q0) * o.true_palm_from_tip).translation;
   const Capsule obstacle{o.obstacle_centre, o.obstacle_centre, o.obstacle_radius_m};
   for (int step = 0; step <= steps; ++step) {
-    Eigen::VectorXd q(7), qv(7);
-    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    Eigen::VectorXd q, qv;
+    ReadJoints(d, &q, &qv);
     if (step % control_every == 0) {
       const Eigen::Vector3d approach =
           o.push_after_s >= 0 ? Eigen::Vector3d(o.target + o.standoff_m * Eigen::Vector3d::UnitZ())
@@ -163,11 +163,7 @@ ReachResult RunReach(const ReachOptions& o) {
       q_des = q;
       q_dot.setZero();
     } else {
-      q_des += q_dot * dt;
-      for (int i = 0; i < 7; ++i) {
-        // Gravity (and Coriolis) compensation from the plant's bias forces, plus the PD.
-        d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
-      }
+      ServoJoints(q, qv, q_dot, dt, &q_des, d);
     }
     // The measured outcome, with the TRUE tool.
     const Pose base_from_palm = arm.BaseFromPalm(q);

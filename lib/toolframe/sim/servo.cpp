@@ -11,6 +11,7 @@
 #include "toolframe/control/arm.h"
 #include "toolframe/control/prioritized.h"
 #include "toolframe/control/springs.h"
+#include "toolframe/sim/arm_loop.h"
 #include "toolframe/sim/reach.h"
 #include "toolframe/sim/scene.h"
 
@@ -58,7 +59,6 @@ ServoResult RunServo(const ServoOptions& o) {
   std::normal_distribution<double> noise(0.0, o.pixel_noise);
   const double dt = m->opt.timestep;
   const int steps = static_cast<int>(std::lround(o.duration_s / dt));
-  const double kp = 400, kd = 40;
   control::SpringGains gains;
   gains.tip_arm = 6, gains.hand_arm = 1, gains.tip_wrist = 6, gains.hand_wrist = 1;
   Eigen::VectorXd q_des = start.q0, q_dot = Eigen::VectorXd::Zero(7);
@@ -67,8 +67,8 @@ ServoResult RunServo(const ServoOptions& o) {
   double sum_px = 0, sum_e = 0, sum_lat = 0, sum_depth = 0;
   int window = 0;
   for (int step = 0; step <= steps; ++step) {
-    Eigen::VectorXd q(7), qv(7);
-    for (int i = 0; i < 7; ++i) q[i] = d->qpos[i], qv[i] = d->qvel[i];
+    Eigen::VectorXd q, qv;
+    ReadJoints(d, &q, &qv);
     const control::Pose base_from_hand = arm.BaseFromPalm(q);
     const Eigen::Vector3d tip_true = (base_from_hand * true_tip).translation;
     if (step % 2 == 0) {
@@ -90,9 +90,7 @@ ServoResult RunServo(const ServoOptions& o) {
       q_dot = control::SpringStep(arm.PalmJacobian(q), f_t, f_p, gains);
       control::ClampJointVelocity(&q_dot, arm.limits().velocity);
     }
-    q_des += q_dot * dt;
-    for (int i = 0; i < 7; ++i)
-      d->ctrl[i] = kp * (q_des[i] - q[i]) + kd * (q_dot[i] - qv[i]) + d->qfrc_bias[i];
+    ServoJoints(q, qv, q_dot, dt, &q_des, d);
     const double image_error = (project(tip_true) - target_px).norm();
     const Eigen::Vector3d e = tip_true - tip_target;
     if (step * dt >= o.duration_s - 0.5) {
