@@ -35,6 +35,14 @@ constexpr double kSurface = 0.025;  // flange to the sensing plane, m
 // (regularised below 1 mm/s).
 constexpr double kFoamStiffness = 2e7, kFoamDamping = 1e6, kFriction = 0.3;
 
+// The array's sensing frame in the palm's: its centre kSurface out along the palm's z, axes the
+// palm's (z toward the object).
+control::Pose HandFromArray() {
+  control::Pose p;
+  p.translation = Eigen::Vector3d(0, 0, kSurface);
+  return p;
+}
+
 std::string ArrayXml() {
   return "<body name=\"pad\"><inertial pos=\"0 0 0.01\" mass=\"0.3\" diaginertia=\"0.0002 "
          "0.0002 0.0003\"/><geom name=\"pad\" type=\"box\" pos=\"0 0 " +
@@ -271,8 +279,7 @@ ContactResult RunContact(const ContactOptions& o) {
   // below the sensing plane.
   const control::SerialArm arm = control::KukaLwr4();
   Eigen::VectorXd q0 = TactileStartQ();
-  control::Pose hand_from_sensor;
-  hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
+  const control::Pose hand_from_sensor = HandFromArray();
   const control::Pose sensor0 = arm.BaseFromPalm(q0) * hand_from_sensor;
   const double direction = 2 * M_PI * u(rng), yaw = M_PI * u(rng);
   const double offset = o.max_offset_m * std::sqrt(u(rng));
@@ -389,8 +396,7 @@ EdgeResult RunEdge(const EdgeOptions& o) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const control::SerialArm arm = control::KukaLwr4();
   Eigen::VectorXd q0 = TactileStartQ();
-  control::Pose hand_from_sensor;
-  hand_from_sensor.translation = Eigen::Vector3d(0, 0, kSurface);
+  const control::Pose hand_from_sensor = HandFromArray();
   // The array levelled to the table first (the experimenter's set-up: sim reach's start tilts it
   // by 1.6 mrad, which over a line imprint 8 cm long is more than the foam's indentation, so the
   // imprint's pressure, and its centre along the line, would follow the tilt).
