@@ -33,13 +33,13 @@ done
 $py - "$out" <<'PY'
 import json, sys, glob, os, statistics
 out = sys.argv[1]
-hits = vis = thits = tvis = 0; errs = []; cerrs = []; refused = crefused = 0; ms = []
+hits = vis = thits = tvis = prim = 0; errs = []; cerrs = []; refused = crefused = 0; ms = []
 print("%-17s %6s %7s %8s %s | %s" % ("tool", "2D hit", "tracked", "ms/frame", "3D error per grasp (mm)", "with 30 % false"))
 for d in sorted(glob.glob(out + "/run-*")):
     tool = d.split("run-")[1]
     e = json.load(open(d + "/eval.json")); c = json.load(open(d + "/eval-corrupt.json"))
     s = json.load(open(d + "/summary.json"))
-    r = e["robot"]; hits += r["hits"]; vis += r["visible_frames"]; ms.append(s["median_ms"]["total"])
+    r = e["robot"]; hits += r["hits"]; vis += r["visible_frames"]; prim += r.get("hits_primary_tip", r["hits"]); ms.append(s["median_ms"]["total"])
     tr = e.get("tracks", {"hits": 0, "visible_frames": 0}); thits += tr["hits"]; tvis += tr["visible_frames"]
     g = ["%.1f" % x["tip_error_mm"] if x["usable"] else "refused" for x in e["grasps"]]
     gc = ["%.1f" % x["tip_error_mm"] if x["usable"] else "refused" for x in c["grasps"]]
@@ -49,6 +49,7 @@ for d in sorted(glob.glob(out + "/run-*")):
     print("%-17s %5.1f%% %7s %8.1f %s | %s" % (tool, 100.0 * r["hit_rate"], trate, s["median_ms"]["total"], " ".join(g), " ".join(gc)))
 n = len(errs)
 print("2D: %d of %d visible-tip robot frames within max(5 px, tip radius): %.1f %%" % (hits, vis, 100.0 * hits / max(1, vis)))
+print("2D on each tool's first tip only (a hammer's face, not its peen or second face): %d: %.1f %%" % (prim, 100.0 * prim / max(1, vis)))
 print("tracked (usable grasps only): %d of %d visible-tip frames within the tolerance: %.1f %%" % (thits, tvis, 100.0 * thits / max(1, tvis)))
 print("3D: %d usable grasps, %d refused; within 5 mm: %d; median %.1f mm" % (n, refused, sum(x <= 5 for x in errs), statistics.median(errs) if errs else float("nan")))
 print("3D with 30 %% false: %d usable, %d refused; within 5 mm: %d; median %.1f mm" % (len(cerrs), crefused, sum(x <= 5 for x in cerrs), statistics.median(cerrs) if cerrs else float("nan")))

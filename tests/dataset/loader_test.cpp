@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/test_util.h"
@@ -177,6 +178,35 @@ TEST(Truth, ParsesAndCrossChecksWithTheManifest) {
   bad = truth;
   bad.grasps["g9"] = Rigid3::Identity();
   EXPECT_THROW(CheckTruthAgainst(bad, dataset.manifest(), "truth.json"), InputError);
+}
+
+// The other_tips extension (a hammer's other working ends): read per frame and per grasp; a
+// visible one without its pixel is an error at its pointer.
+TEST(Truth, ReadsTheOtherTipsExtension) {
+  const char* good = R"({"format": "toolframe.truth/1",
+    "grasps": {"s000": {"hand_from_tip": [1,0,0,0.1, 0,1,0,0, 0,0,1,0, 0,0,0,1],
+                        "other_tips_in_hand": [[0.1, 0.08, 0.0]]}},
+    "frames": [{"id": "0", "tip_visible": true, "tip_in_camera": [0, 0, 0.5],
+                "tip_px": {"image": [320, 240]},
+                "other_tips": [{"tip_visible": true, "tip_in_camera": [0.05, 0, 0.5],
+                                "tip_px": {"image": [380, 240]}},
+                               {"tip_visible": false}]}]})";
+  const Truth truth = ParseTruth(nlohmann::json::parse(good), "truth.json");
+  ASSERT_EQ(truth.other_tips_in_hand.at("s000").size(), 1u);
+  EXPECT_EQ(truth.other_tips_in_hand.at("s000")[0], Eigen::Vector3d(0.1, 0.08, 0.0));
+  ASSERT_EQ(truth.frames[0].other_tips.size(), 2u);
+  EXPECT_TRUE(truth.frames[0].other_tips[0].tip_visible);
+  EXPECT_EQ(truth.frames[0].other_tips[0].tip_px.at("image"), Eigen::Vector2d(380, 240));
+  EXPECT_FALSE(truth.frames[0].other_tips[1].tip_visible);
+  const char* bad = R"({"format": "toolframe.truth/1",
+    "frames": [{"id": "0", "tip_visible": false, "other_tips": [{"tip_visible": true}]}]})";
+  try {
+    ParseTruth(nlohmann::json::parse(bad), "truth.json");
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/frames/0/other_tips/0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("tip_px"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Loader, ValidationCollectsEveryBadFrameInOrder) {

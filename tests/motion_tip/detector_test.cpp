@@ -193,5 +193,57 @@ TEST(MotionTipEval, HitWithinTheTipsRadiusFromTheLabels) {
   EXPECT_NEAR(b.frames[0].error_px, 40.0, 1e-9);
 }
 
+// A tool with two working ends (truth's other_tips extension: a hammer's face and peen): a
+// detection at the other end is a hit but not a hit on the first tip; one beside neither is a
+// miss; the 3D estimate is scored against the nearer end.
+TEST(MotionTipEval, AnotherWorkingEndCountsAndIsReportedApart) {
+  const dataset::Dataset data = dataset::Dataset::Open(Demo());
+  dataset::Truth truth = dataset::ReadTruth(data.truth_path());
+  dataset::TruthFrame& t = truth.frames.front();
+  ASSERT_TRUE(t.tip_visible);
+  const Eigen::Vector2d tip = t.tip_px.at("image");
+  // The other end 60 px to the left; no label pixels there, so its tolerance is the 5 px floor.
+  dataset::OtherTipTruth other;
+  other.tip_visible = true;
+  other.tip_px["image"] = tip - Eigen::Vector2d(60, 0);
+  t.other_tips.push_back(other);
+  Detection at_other, between;
+  at_other.frame_id = between.frame_id = t.id;
+  at_other.status = between.status = Status::kFound;
+  at_other.candidates.resize(1);
+  between.candidates.resize(1);
+  at_other.candidates[0].px = tip - Eigen::Vector2d(62, 0);
+  between.candidates[0].px = tip - Eigen::Vector2d(30, 0);
+  const EvalReport a = Evaluate(truth, data.root(), {at_other}, EvalOptions{});
+  ASSERT_EQ(a.frames.size(), 1u);
+  EXPECT_TRUE(a.frames[0].hit);
+  EXPECT_FALSE(a.frames[0].hit_primary);
+  EXPECT_EQ(a.frames[0].tip_index, 1);
+  EXPECT_NEAR(a.frames[0].error_px, 2.0, 1e-9);
+  EXPECT_NEAR(a.frames[0].tolerance_px, 5.0, 1e-12);
+  EXPECT_EQ(a.robot_hits, 1);
+  EXPECT_EQ(a.robot_hits_primary, 0);
+  const EvalReport b = Evaluate(truth, data.root(), {between}, EvalOptions{});
+  EXPECT_FALSE(b.frames[0].hit);
+  // The other end hidden: the same detection is a miss again, scored against the first tip.
+  truth.frames.front().other_tips[0].tip_visible = false;
+  const EvalReport c = Evaluate(truth, data.root(), {at_other}, EvalOptions{});
+  EXPECT_FALSE(c.frames[0].hit);
+  EXPECT_NEAR(c.frames[0].error_px, 62.0, 1e-9);
+
+  // 3D: an estimate 1 mm from the other end is 1 mm off, not the ends' distance.
+  const std::string grasp = truth.grasps.empty() ? std::string() : truth.grasps.begin()->first;
+  const Rigid3 hand_from_tip = *truth.HandFromTip(grasp);
+  const Eigen::Vector3d end = hand_from_tip.translation + Eigen::Vector3d(0.08, 0, 0);
+  truth.other_tips_in_hand[grasp] = {end};
+  ToolEstimate tool;
+  tool.grasp = grasp;
+  tool.tip_in_hand_m = end + Eigen::Vector3d(0, 0.001, 0);
+  const EvalReport g = Evaluate(truth, data.root(), {}, EvalOptions{}, {tool});
+  ASSERT_EQ(g.grasps.size(), 1u);
+  EXPECT_NEAR(g.grasps[0].tip_error_mm, 1.0, 1e-9);
+  EXPECT_EQ(g.grasps[0].tip_index, 1);
+}
+
 }  // namespace
 }  // namespace toolframe::motion_tip

@@ -102,6 +102,43 @@ TEST(SynthMotionTip, AMeshToolsTipIsTheCentreOfItsFarEnd) {
   EXPECT_FALSE(held.tip_part.indices.empty());
 }
 
+// A hammer (a handle along y, a head across it along x at the far end, a blunt face at -x and a
+// thin peen at +x): its tip is the face's centre, its other tip the peen's, and both ends'
+// triangles are its tip part.
+TEST(SynthMotionTip, AHammersFaceIsItsTipAndItsPeenTheOther) {
+  render::TriangleMesh hammer = render::Transformed(render::MakeBox({0.02, 0.25, 0.02}),
+                                                    internal::Translation({0, -0.125, 0}));
+  // The head: the face block x in [-0.05, 0], 3 cm square; the peen block x in [0, 0.04], 3 cm
+  // high but 0.6 cm thick (its end a thin edge).
+  render::Append(&hammer, render::Transformed(render::MakeBox({0.05, 0.03, 0.03}),
+                                              internal::Translation({-0.025, 0.015, 0})));
+  render::Append(&hammer, render::Transformed(render::MakeBox({0.04, 0.03, 0.006}),
+                                              internal::Translation({0.02, 0.015, 0})));
+  const internal::HeldTool held = internal::MeshTool(hammer, true);
+  const Eigen::Vector3d tip = held.tool_from_tip.translation;
+  // Exact geometry up to float rounding of the mesh (1e-6 m).
+  EXPECT_NEAR(tip.x(), -0.05, 1e-6);
+  EXPECT_NEAR(tip.y(), 0.015, 1e-6);
+  EXPECT_NEAR(tip.z(), 0.0, 1e-6);
+  EXPECT_NEAR(held.end_radius_m, std::hypot(0.015, 0.015), 1e-6);
+  ASSERT_EQ(held.other_tips.size(), 1u);
+  EXPECT_NEAR(held.other_tips[0].in_tool.x(), 0.04, 1e-6);
+  EXPECT_NEAR(held.other_tips[0].in_tool.y(), 0.015, 1e-6);
+  EXPECT_NEAR(held.other_tips[0].end_radius_m, std::hypot(0.015, 0.003), 1e-6);
+  // The tip frame's z stays along the handle, out of the head (+y here).
+  EXPECT_NEAR(held.tool_from_tip.RotationMatrix().col(2).y(), 1.0, 1e-9);
+  // Both ends are in the tip part: some of its vertices lie at each end.
+  bool face = false, peen = false;
+  for (const Eigen::Vector3f& p : held.tip_part.positions) {
+    face = face || p.x() < -0.049f;
+    peen = peen || p.x() > 0.039f;
+  }
+  EXPECT_TRUE(face);
+  EXPECT_TRUE(peen);
+  // A tool with one tip has no other tips.
+  EXPECT_TRUE(internal::MeshTool(render::MakeBox({0.2, 0.03, 0.02}), false).other_tips.empty());
+}
+
 TEST(SynthMotionTip, DemonstrationsMoveTheTipInAPlaneWithoutAHandPose) {
   TempDir tmp;
   const fs::path out = tmp.path() / "demo";

@@ -397,6 +397,11 @@ int RunEvalMotionTip(const EvalMotionTipOptions& o, std::ostream& out, std::ostr
           << "max(" << o.min_tolerance_px << " px, tip radius): " << r.robot_hits << " ("
           << 100.0 * r.robot_hits / r.robot_visible << " %); error median "
           << r.robot_error_px.median << " px, p95 " << r.robot_error_px.p95 << "\n";
+      if (r.robot_hits_primary != r.robot_hits) {
+        out << "  of which on the tool's first tip (truth's tip, not one of its other_tips): "
+            << r.robot_hits_primary << " (" << 100.0 * r.robot_hits_primary / r.robot_visible
+            << " %)\n";
+      }
     }
     if (r.demo_visible > 0) {
       out << "demonstration frames with a visible tip: " << r.demo_visible << ", strongest hits "

@@ -34,6 +34,11 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
   if (const auto grasps = root.Find("grasps")) {
     for (const std::string& id : grasps->Keys()) {
       truth.grasps.emplace(id, grasps->At(id).At("hand_from_tip").RigidTransform());
+      if (const auto others = grasps->At(id).Find("other_tips_in_hand")) {
+        if (!others->IsArray()) others->Fail("expected an array of [x, y, z] points, metres");
+        std::vector<Eigen::Vector3d>& points = truth.other_tips_in_hand[id];
+        for (std::size_t k = 0; k < others->Size(); ++k) points.push_back(others->At(k).Vector3());
+      }
     }
   }
   if (const auto tip = root.Find("tip")) {
@@ -66,6 +71,24 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
         hinge.point_in_camera = h->At("point_in_camera").Vector3();
         hinge.angle_rad = h->At("angle_rad").Number();
         frame.hinge = hinge;
+      }
+      if (const auto others = f.Find("other_tips")) {
+        if (!others->IsArray()) others->Fail("expected an array of the tool's other tips");
+        for (std::size_t k = 0; k < others->Size(); ++k) {
+          const JsonView o = others->At(k);
+          OtherTipTruth other;
+          other.tip_visible = o.At("tip_visible").Bool();
+          if (const auto v = o.Find("tip_in_camera")) other.tip_in_camera = v->Vector3();
+          if (const auto px = o.Find("tip_px")) {
+            for (const std::string& role : px->Keys()) {
+              const std::vector<double> uv = px->At(role).Numbers(2);
+              other.tip_px[role] = {uv[0], uv[1]};
+            }
+          }
+          if (other.tip_visible && other.tip_px.empty())
+            o.Fail("an other tip with tip_visible true must give tip_px");
+          frame.other_tips.push_back(std::move(other));
+        }
       }
       if (const auto v = f.Find("flap_visible")) frame.flap_visible = v->Bool();
       if (const auto v = f.Find("flap_normal_in_camera"))

@@ -23,6 +23,14 @@ struct HingeTruth {
   double angle_rad = 0;
 };
 
+// Extension (toolframe synth motion-tip): another working end of the tool in a frame (a
+// hammer's peen, a mallet's second face), beside the frame's tip.
+struct OtherTipTruth {
+  bool tip_visible = false;
+  std::optional<Eigen::Vector3d> tip_in_camera;   // metres
+  std::map<std::string, Eigen::Vector2d> tip_px;  // image role -> pixel
+};
+
 struct TruthFrame {
   std::string id;
   bool tip_visible = false;
@@ -42,11 +50,15 @@ struct TruthFrame {
   // Extension (toolframe synth): image role -> the 16-bit instance-label PNG, relative to the
   // dataset (docs/synth.md: 0 background, 1 tool body, 2 tip part, 3 hand, 4 target, 5+ clutter).
   std::map<std::string, std::string> label_files;
+  // Extension: the tool's other working ends (docs/dataset-format.md, "other_tips").
+  std::vector<OtherTipTruth> other_tips;
 };
 
 struct Truth {
   std::optional<Rigid3> hand_from_tip;   // one grasp for the whole dataset
   std::map<std::string, Rigid3> grasps;  // per grasp id
+  // Extension: per grasp id, the tool's other working ends in the hand frame, metres.
+  std::map<std::string, std::vector<Eigen::Vector3d>> other_tips_in_hand;
   std::optional<double> tip_length_m, tip_diameter_m;
   std::vector<TruthFrame> frames;
 

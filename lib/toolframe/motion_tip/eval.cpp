@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 
 #include "toolframe/core/error.h"
@@ -44,9 +45,8 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
     e.frame_id = d.frame_id;
     e.grasp = d.grasp;
     e.demonstration = d.demonstration;
-    Eigen::Vector2d tip = Eigen::Vector2d::Zero();
-    double tolerance = 0;
-    e.visible = TipAndTolerance(*t, dataset_dir, options, &tip, &tolerance);
+    const std::vector<TipTarget> tips = VisibleTips(*t, dataset_dir, options);
+    e.visible = !tips.empty();
     e.found = d.status == Status::kFound && !d.candidates.empty();
     if (d.status == Status::kFailed) ++r.failed;
     if (!e.visible) {
@@ -54,12 +54,24 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
       r.frames.push_back(e);
       continue;
     }
-    e.tolerance_px = tolerance;
+    e.tolerance_px = tips.front().tolerance_px;
+    e.tip_index = tips.front().index;
     if (e.found) {
-      e.error_px = (d.candidates.front().px - tip).norm();
+      // The nearest end relative to its tolerance (a hit on any end counts).
+      double best = std::numeric_limits<double>::infinity();
+      for (const TipTarget& tip : tips) {
+        const double err = (d.candidates.front().px - tip.px).norm();
+        if (err / tip.tolerance_px < best) {
+          best = err / tip.tolerance_px;
+          e.error_px = err;
+          e.tolerance_px = tip.tolerance_px;
+          e.tip_index = tip.index;
+        }
+        if (tip.index == 0 && err <= tip.tolerance_px) e.hit_primary = true;
+        for (const Candidate& c : d.candidates)
+          if ((c.px - tip.px).norm() <= tip.tolerance_px) e.hit_any = true;
+      }
       e.hit = e.error_px <= e.tolerance_px;
-      for (const Candidate& c : d.candidates)
-        if ((c.px - tip).norm() <= e.tolerance_px) e.hit_any = true;
       (e.demonstration ? demo_err : robot_err).push_back(e.error_px);
     }
     if (e.demonstration) {
@@ -69,6 +81,7 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
     } else {
       ++r.robot_visible;
       r.robot_hits += e.hit;
+      r.robot_hits_primary += e.hit_primary;
     }
     r.frames.push_back(e);
   }
@@ -83,6 +96,16 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
     if (tool.tip_in_hand_m && truth_tip) {
       g.usable = true;
       g.tip_error_mm = 1000.0 * (*tool.tip_in_hand_m - truth_tip->translation).norm();
+      const auto others = truth.other_tips_in_hand.find(tool.grasp);
+      if (others != truth.other_tips_in_hand.end()) {
+        for (std::size_t k = 0; k < others->second.size(); ++k) {
+          const double err = 1000.0 * (*tool.tip_in_hand_m - others->second[k]).norm();
+          if (err < g.tip_error_mm) {
+            g.tip_error_mm = err;
+            g.tip_index = static_cast<int>(k) + 1;
+          }
+        }
+      }
       grasp_err.push_back(g.tip_error_mm);
     }
     r.grasps.push_back(g);
@@ -105,6 +128,31 @@ bool TipAndTolerance(const dataset::TruthFrame& t, const std::filesystem::path& 
   return true;
 }
 
+std::vector<TipTarget> VisibleTips(const dataset::TruthFrame& t,
+                                   const std::filesystem::path& dataset_dir,
+                                   const EvalOptions& options) {
+  std::vector<TipTarget> tips;
+  TipTarget primary;
+  if (TipAndTolerance(t, dataset_dir, options, &primary.px, &primary.tolerance_px))
+    tips.push_back(primary);
+  for (std::size_t k = 0; k < t.other_tips.size(); ++k) {
+    const dataset::OtherTipTruth& o = t.other_tips[k];
+    const auto px =
+        o.tip_px.find("image") != o.tip_px.end() ? o.tip_px.find("image") : o.tip_px.find("left");
+    if (!o.tip_visible || px == o.tip_px.end()) continue;
+    TipTarget other;
+    other.px = px->second;
+    other.index = static_cast<int>(k) + 1;
+    double radius = 0;
+    const auto lf = t.label_files.find(px->first);
+    if (lf != t.label_files.end())
+      radius = TipRadiusPx(dataset_dir / lf->second, px->second, options.radius_window_px);
+    other.tolerance_px = std::max(options.min_tolerance_px, radius);
+    tips.push_back(other);
+  }
+  return tips;
+}
+
 TrackEval EvaluateTracks(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
                          const std::vector<std::pair<std::string, Eigen::Vector2d>>& tracked,
                          const EvalOptions& options) {
@@ -112,13 +160,18 @@ TrackEval EvaluateTracks(const dataset::Truth& truth, const std::filesystem::pat
   std::vector<double> errors;
   for (const auto& [id, px] : tracked) {
     const dataset::TruthFrame* t = truth.FindFrame(id);
-    Eigen::Vector2d tip;
-    double tolerance = 0;
-    if (!t || !TipAndTolerance(*t, dataset_dir, options, &tip, &tolerance)) continue;
+    if (!t) continue;
+    const std::vector<TipTarget> tips = VisibleTips(*t, dataset_dir, options);
+    if (tips.empty()) continue;
     ++r.visible;
-    const double e = (px - tip).norm();
+    double e = std::numeric_limits<double>::infinity();
+    bool hit = false;
+    for (const TipTarget& tip : tips) {
+      e = std::min(e, (px - tip.px).norm());
+      hit = hit || (px - tip.px).norm() <= tip.tolerance_px;
+    }
     errors.push_back(e);
-    r.hits += e <= tolerance;
+    r.hits += hit;
   }
   r.error_px = ComputeStats(errors);
   return r;
@@ -130,6 +183,7 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& o) {
   j["robot"] = {{"visible_frames", r.robot_visible},
                 {"hits", r.robot_hits},
                 {"hit_rate", r.robot_visible ? double(r.robot_hits) / r.robot_visible : 0.0},
+                {"hits_primary_tip", r.robot_hits_primary},
                 {"error_px", StatsToJson(r.robot_error_px)}};
   j["demonstration"] = {
       {"visible_frames", r.demo_visible},
@@ -144,6 +198,7 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& o) {
   for (const GraspEval& e : r.grasps) {
     nlohmann::ordered_json x = {{"grasp", e.grasp}, {"usable", e.usable}};
     if (e.usable) x["tip_error_mm"] = e.tip_error_mm;
+    if (e.usable && e.tip_index != 0) x["tip_index"] = e.tip_index;
     if (!e.reason.empty()) x["reason"] = e.reason;
     g.push_back(x);
   }
@@ -157,6 +212,7 @@ nlohmann::ordered_json ReportToJson(const EvalReport& r, const EvalOptions& o) {
       if (e.found) {
         x["error_px"] = e.error_px;
         x["hit"] = e.hit;
+        if (e.tip_index != 0) x["tip_index"] = e.tip_index;
         if (e.demonstration) x["hit_any"] = e.hit_any;
       }
     }

@@ -95,7 +95,17 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
     const Rigid3 hand_from_tool = HandFromTool(held, grasp_angle, Eigen::Vector3d::Zero());
     const Rigid3 hand_from_tip = hand_from_tool * held.tool_from_tip;
     // A demonstrator's grasp is no robot hand's: no hand_from_tip for it.
-    if (!demonstration) grasps[grasp_id] = {{"hand_from_tip", Matrix(hand_from_tip)}};
+    if (!demonstration) {
+      grasps[grasp_id] = {{"hand_from_tip", Matrix(hand_from_tip)}};
+      // A tool's other working ends (a hammer's peen, a mallet's second face): toolframe's
+      // other_tips_in_hand extension.
+      if (!held.other_tips.empty()) {
+        nlohmann::ordered_json others = nlohmann::ordered_json::array();
+        for (const HeldTool::OtherTip& o : held.other_tips)
+          others.push_back(Vector(hand_from_tool * o.in_tool));
+        grasps[grasp_id]["other_tips_in_hand"] = others;
+      }
+    }
 
     // The static scene: clutter 25-70 cm behind the hand, light, background, sensor.
     const double hand_z = random.Uniform(0.4, 0.55);
@@ -206,7 +216,10 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       for (DrawItem& item : items)
         item.camera_from_object = camera_from_world * item.camera_from_object;
       items.push_back({body, camera_from_hand * hand_from_tool, tool_material, kLabelToolBody});
-      items.push_back({tip_part, camera_from_hand * hand_from_tool, metal, kLabelTip});
+      // A hammer's ends are drawn as the rest of its head (the mesh's colours); another tool's
+      // tip part as a metal blade, bit or point.
+      items.push_back({tip_part, camera_from_hand * hand_from_tool,
+                       held.other_tips.empty() ? metal : tool_material, kLabelTip});
       items.push_back(
           {demonstration ? human_hand : hand, camera_from_hand, Material{}, kLabelHand});
       render::RenderedView view = renderer.Render(k, items, lighting);
@@ -214,8 +227,12 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       const Eigen::Vector3d tip = camera_from_tip.translation;
       const Eigen::Vector2d px(k.fx_px * tip.x() / tip.z() + k.cx_px,
                                k.fy_px * tip.y() / tip.z() + k.cy_px);
+      // A point or a small end is seen where its centre is; a hammer's end is a face 1-2 cm
+      // across that shows as the head's end from any side, so it is seen where the surface at
+      // its projection is its own tip part (within the tip part's 1.5 cm of the face).
+      const double end_reach = held.other_tips.empty() ? 0.0 : 0.015;
       const bool visible =
-          TipSeen(view, px, tip.z(), kLabelTip, std::max(0.005, held.end_radius_m));
+          TipSeen(view, px, tip.z(), kLabelTip, std::max(0.005, held.end_radius_m) + end_reach);
       ApplySensorEffects(effects, k.width_px, k.height_px, &view.rgb, random);
       const std::string id = Id("", index, 5);
       const std::string image_file = "images/" + id + "." + options.image_format;
@@ -241,6 +258,20 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       tf["axis_in_camera"] = Vector(camera_from_tip.RotationMatrix().col(2));
       tf["tip_px"] = {{"image", {px.x(), px.y()}}};
       tf["label_files"] = {{"image", label_file}};
+      if (!held.other_tips.empty()) {
+        nlohmann::ordered_json others = nlohmann::ordered_json::array();
+        for (const HeldTool::OtherTip& o : held.other_tips) {
+          const Eigen::Vector3d c = camera_from_hand * (hand_from_tool * o.in_tool);
+          const Eigen::Vector2d q(k.fx_px * c.x() / c.z() + k.cx_px,
+                                  k.fy_px * c.y() / c.z() + k.cy_px);
+          const bool seen =
+              TipSeen(view, q, c.z(), kLabelTip, std::max(0.005, o.end_radius_m) + end_reach);
+          others.push_back({{"tip_visible", seen},
+                            {"tip_in_camera", Vector(c)},
+                            {"tip_px", {{"image", {q.x(), q.y()}}}}});
+        }
+        tf["other_tips"] = others;
+      }
       truth_frames.push_back(tf);
       ++summary.frames;
       summary.visible += visible ? 1 : 0;

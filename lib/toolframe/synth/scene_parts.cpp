@@ -357,16 +357,20 @@ Eigen::Vector3d ClosestOnMesh(const TriangleMesh& mesh, const Eigen::Vector3d& p
   return best;
 }
 
-// The triangles within `radius` of `tip` (their closest point, so a large face around the tip
-// counts although its corners are farther) and the rest.
-void SplitAtTip(const TriangleMesh& mesh, const Eigen::Vector3d& tip, double radius,
-                TriangleMesh* tip_part, TriangleMesh* body) {
+// The triangles within its radius of any of `tips` (their closest point, so a large face around
+// a tip counts although its corners are farther) and the rest.
+void SplitAtTips(const TriangleMesh& mesh,
+                 const std::vector<std::pair<Eigen::Vector3d, double>>& tips,
+                 TriangleMesh* tip_part, TriangleMesh* body) {
   for (std::size_t t = 0; t < mesh.indices.size(); t += 3) {
     auto vertex = [&](int k) {
       return mesh.positions[mesh.indices[t + static_cast<std::size_t>(k)]].cast<double>();
     };
-    const double nearest = (ClosestOnTriangle(tip, vertex(0), vertex(1), vertex(2)) - tip).norm();
-    TriangleMesh& part = nearest < radius ? *tip_part : *body;
+    bool near = false;
+    for (const auto& [tip, radius] : tips)
+      near =
+          near || (ClosestOnTriangle(tip, vertex(0), vertex(1), vertex(2)) - tip).norm() < radius;
+    TriangleMesh& part = near ? *tip_part : *body;
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t v = mesh.indices[t + static_cast<std::size_t>(k)];
       part.positions.push_back(mesh.positions[v]);
@@ -378,10 +382,22 @@ void SplitAtTip(const TriangleMesh& mesh, const Eigen::Vector3d& tip, double rad
 }
 
 // Held along `a` (unit, out of the tip): the grasp point at the hand's (0, 0, 0.045), a -> x_H.
+// The tip part: the triangles within 1.5 cm of the tip; with `other_tips` (a hammer's ends, faces
+// 1-2 cm across), within the end's radius + 5 mm (at least 1.5 cm) of each end, so that an end
+// seen from its side shows as tip part too.
 HeldTool HoldAlong(const TriangleMesh& mesh, const Eigen::Vector3d& tip, const Eigen::Vector3d& a,
-                   const Eigen::Vector3d& grasp) {
+                   const Eigen::Vector3d& grasp,
+                   const std::vector<HeldTool::OtherTip>& other_tips = {},
+                   double tip_end_radius_m = 0.0) {
   HeldTool held;
-  SplitAtTip(mesh, tip, 0.015, &held.tip_part, &held.body);
+  auto reach = [&](double end_radius) {
+    return other_tips.empty() ? 0.015 : std::max(0.015, end_radius + 0.005);
+  };
+  std::vector<std::pair<Eigen::Vector3d, double>> tips = {{tip, reach(tip_end_radius_m)}};
+  for (const HeldTool::OtherTip& o : other_tips)
+    tips.emplace_back(o.in_tool, reach(o.end_radius_m));
+  SplitAtTips(mesh, tips, &held.tip_part, &held.body);
+  held.other_tips = other_tips;
   const Eigen::Vector3d other =
       std::abs(a.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d b = other.cross(a).normalized();
@@ -393,6 +409,30 @@ HeldTool HoldAlong(const TriangleMesh& mesh, const Eigen::Vector3d& tip, const E
   tip_r << b, a.cross(b), a;
   held.tool_from_tip = Rigid3(tip_r, tip);
   return held;
+}
+
+// The centre of an end of `points` (a subset of the mesh's vertices) along the unit `dir`: the
+// surface point closest to the centroid of the points within 1 mm of their farthest extent along
+// it. A point is one vertex; a flat or rounded end (a hammer's face, a hex key's face, a blade's
+// edge) has many tied vertices, of which the first in the file would be an arbitrary corner.
+// `end_radius` gets the tied points' largest distance from the centre.
+Eigen::Vector3d EndCentre(const TriangleMesh& mesh, const std::vector<Eigen::Vector3f>& points,
+                          const Eigen::Vector3f& dir, double* end_radius) {
+  float extreme = -std::numeric_limits<float>::infinity();
+  for (const Eigen::Vector3f& p : points) extreme = std::max(extreme, dir.dot(p));
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int tied = 0;
+  for (const Eigen::Vector3f& p : points) {
+    if (dir.dot(p) < extreme - 0.001f) continue;
+    sum += p.cast<double>();
+    ++tied;
+  }
+  const Eigen::Vector3d centre = ClosestOnMesh(mesh, sum / tied);
+  *end_radius = 0.0;
+  for (const Eigen::Vector3f& p : points)
+    if (dir.dot(p) >= extreme - 0.001f)
+      *end_radius = std::max(*end_radius, (p.cast<double>() - centre).norm());
+  return centre;
 }
 
 }  // namespace
@@ -418,30 +458,44 @@ HeldTool MeshTool(const TriangleMesh& mesh, bool tip_at_thick_end) {
   const double sign = ((thick_hi < thick_lo) != tip_at_thick_end) ? 1.0 : -1.0;
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
   a[axis] = sign;
-  // The far end's centre: the surface point closest to the centroid of the vertices within 1 mm
-  // of the farthest extent along the axis. A point is one vertex; a flat or rounded end (a
-  // hammer's head, a hex key's face, a blade's edge) has many tied vertices, of which the first
-  // in the file would be an arbitrary corner.
-  float extreme = -std::numeric_limits<float>::infinity();
-  for (const Eigen::Vector3f& p : mesh.positions)
-    extreme = std::max(extreme, static_cast<float>(sign) * p[axis]);
-  Eigen::Vector3d tip = Eigen::Vector3d::Zero();
-  int tied = 0;
-  for (const Eigen::Vector3f& p : mesh.positions) {
-    if (static_cast<float>(sign) * p[axis] < extreme - 0.001f) continue;
-    tip += p.cast<double>();
-    ++tied;
-  }
-  const Eigen::Vector3d centroid = tip / tied;
-  tip = ClosestOnMesh(mesh, centroid);
+  // The far end's centre along the handle (a hammer: the head's top); for a hammer, the head's two
+  // ends across the handle.
+  Eigen::Vector3f along = Eigen::Vector3f::Zero();
+  along[axis] = static_cast<float>(sign);
   double end_radius = 0.0;
-  for (const Eigen::Vector3f& p : mesh.positions)
-    if (static_cast<float>(sign) * p[axis] >= extreme - 0.001f)
-      end_radius = std::max(end_radius, (p.cast<double>() - tip).norm());
+  Eigen::Vector3d tip = EndCentre(mesh, mesh.positions, along, &end_radius);
+  std::vector<HeldTool::OtherTip> other_tips;
+  if (tip_at_thick_end) {
+    // The head: the vertices within 20 % of the length of the far end; its long direction the
+    // other box axis along which they spread farthest.
+    std::vector<Eigen::Vector3f> head;
+    const float far_end = sign > 0 ? hi : lo;
+    for (const Eigen::Vector3f& p : mesh.positions)
+      if (std::abs(p[axis] - far_end) <= 0.2f * span) head.push_back(p);
+    Eigen::Vector3f head_lo = head.front(), head_hi = head.front();
+    for (const Eigen::Vector3f& p : head) {
+      head_lo = head_lo.cwiseMin(p);
+      head_hi = head_hi.cwiseMax(p);
+    }
+    Eigen::Vector3f extent = head_hi - head_lo;
+    extent[axis] = 0.0f;
+    int across = 0;
+    extent.maxCoeff(&across);
+    Eigen::Vector3f d = Eigen::Vector3f::Zero();
+    d[across] = 1.0f;
+    double r_plus = 0.0, r_minus = 0.0;
+    const Eigen::Vector3d plus = EndCentre(mesh, head, d, &r_plus);
+    const Eigen::Vector3d minus = EndCentre(mesh, head, -d, &r_minus);
+    // The blunter end is the face (ties: the + end, a mallet's two faces being alike).
+    const bool plus_is_face = r_plus >= r_minus;
+    tip = plus_is_face ? plus : minus;
+    end_radius = plus_is_face ? r_plus : r_minus;
+    other_tips.push_back({plus_is_face ? minus : plus, plus_is_face ? r_minus : r_plus});
+  }
   const Eigen::Vector3d centre = box.center().cast<double>();
   const double length = box.sizes()[axis];
   const Eigen::Vector3d grasp = centre - a * (0.15 * length);
-  HeldTool held = HoldAlong(mesh, tip, a, grasp);
+  HeldTool held = HoldAlong(mesh, tip, a, grasp, other_tips, end_radius);
   held.end_radius_m = end_radius;
   return held;
 }

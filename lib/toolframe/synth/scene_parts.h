@@ -52,14 +52,25 @@ struct HeldTool {
   // A flat or rounded far end's half-extent around the tip (MeshTool; 0 for a point): its centre
   // counts as seen when the end is seen within this depth of it (TipSeen).
   double end_radius_m = 0.0;
+  // The tool's other working ends, in the tool frame (MeshTool with tip_at_thick_end: a hammer's
+  // peen, a mallet's second face), each with its end's half-extent; their triangles are in
+  // tip_part too. Empty for a tool with one tip.
+  struct OtherTip {
+    Eigen::Vector3d in_tool = Eigen::Vector3d::Zero();
+    double end_radius_m = 0.0;
+  };
+  std::vector<OtherTip> other_tips;
 };
 // hand_from_tool for a grasp turned by `angle` about the grasp axis and shifted by `jitter`.
 Rigid3 HandFromTool(const HeldTool& tool, double angle_rad, const Eigen::Vector3d& jitter_m);
 // The procedural drill (pistol grip, the bit its tip part).
 HeldTool DrillTool(double bit_length_m, double bit_diameter_m);
 // A mesh held along its longest side with the tip found automatically: the centre of the end
-// towards the thinner side (or, with `tip_at_thick_end`, the thicker one: a hammer's head), the
-// surface point nearest the centroid of the vertices within 1 mm of its farthest extent.
+// towards the thinner side, the surface point nearest the centroid of the vertices within 1 mm of
+// its farthest extent. With `tip_at_thick_end` (a hammer) the head is at the thicker end and its
+// two ends across the handle are the working tips, found the same way along the head: the
+// blunter (larger) end is the tip (a hammer's face), the other one `other_tips` (its peen, or a
+// mallet's second face). The tip frame's z stays along the handle, out of the head.
 HeldTool MeshTool(const render::TriangleMesh& mesh, bool tip_at_thick_end);
 // A mesh with its tip and tool axis (pointing out of the tip) given in the mesh frame: held on the
 // axis 65 % of the mesh's extent behind the tip. Throws std::invalid_argument when the tip lies
