@@ -21,6 +21,18 @@ const TruthFrame* Truth::FindFrame(const std::string& id) const {
   return nullptr;
 }
 
+namespace {
+// A tip_px object: image role -> [u, v].
+std::map<std::string, Eigen::Vector2d> ParseTipPx(const JsonView& px) {
+  std::map<std::string, Eigen::Vector2d> out;
+  for (const std::string& role : px.Keys()) {
+    const std::vector<double> uv = px.At(role).Numbers(2);
+    out[role] = {uv[0], uv[1]};
+  }
+  return out;
+}
+}  // namespace
+
 Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
   const JsonView root(document, file);
   if (!root.IsObject()) root.Fail("expected a JSON object at the top level");
@@ -54,12 +66,7 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
       frame.tip_visible = f.At("tip_visible").Bool();
       if (const auto v = f.Find("tip_in_camera")) frame.tip_in_camera = v->Vector3();
       if (const auto v = f.Find("axis_in_camera")) frame.axis_in_camera = v->UnitVector3();
-      if (const auto px = f.Find("tip_px")) {
-        for (const std::string& role : px->Keys()) {
-          const std::vector<double> uv = px->At(role).Numbers(2);
-          frame.tip_px[role] = {uv[0], uv[1]};
-        }
-      }
+      if (const auto px = f.Find("tip_px")) frame.tip_px = ParseTipPx(*px);
       if (const auto n = f.Find("negative")) frame.negative = n->NonEmptyString();
       if (const auto l = f.Find("label_files")) {
         for (const std::string& role : l->Keys())
@@ -79,12 +86,7 @@ Truth ParseTruth(const nlohmann::json& document, const std::string& file) {
           OtherTipTruth other;
           other.tip_visible = o.At("tip_visible").Bool();
           if (const auto v = o.Find("tip_in_camera")) other.tip_in_camera = v->Vector3();
-          if (const auto px = o.Find("tip_px")) {
-            for (const std::string& role : px->Keys()) {
-              const std::vector<double> uv = px->At(role).Numbers(2);
-              other.tip_px[role] = {uv[0], uv[1]};
-            }
-          }
+          if (const auto px = o.Find("tip_px")) other.tip_px = ParseTipPx(*px);
           if (other.tip_visible && other.tip_px.empty())
             o.Fail("an other tip with tip_visible true must give tip_px");
           frame.other_tips.push_back(std::move(other));
