@@ -229,7 +229,7 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
                                k.fy_px * tip.y() / tip.z() + k.cy_px);
       // A point or a small end is seen where its centre is; a hammer's end is a face 1-2 cm
       // across that shows as the head's end from any side, so it is seen where the surface at
-      // its projection is its own tip part (within the tip part's 1.5 cm of the face).
+      // its projection is its own tip part, in depth within the end's half-extent + 1.5 cm.
       const double end_reach = held.other_tips.empty() ? 0.0 : 0.015;
       const bool visible =
           TipSeen(view, px, tip.z(), kLabelTip, std::max(0.005, held.end_radius_m) + end_reach);

@@ -458,14 +458,15 @@ HeldTool MeshTool(const TriangleMesh& mesh, bool tip_at_thick_end) {
   const double sign = ((thick_hi < thick_lo) != tip_at_thick_end) ? 1.0 : -1.0;
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
   a[axis] = sign;
-  // The far end's centre along the handle (a hammer: the head's top); for a hammer, the head's two
-  // ends across the handle.
-  Eigen::Vector3f along = Eigen::Vector3f::Zero();
-  along[axis] = static_cast<float>(sign);
+  // The far end's centre along the handle; for a hammer, the head's two ends across the handle.
   double end_radius = 0.0;
-  Eigen::Vector3d tip = EndCentre(mesh, mesh.positions, along, &end_radius);
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();
   std::vector<HeldTool::OtherTip> other_tips;
-  if (tip_at_thick_end) {
+  if (!tip_at_thick_end) {
+    Eigen::Vector3f along = Eigen::Vector3f::Zero();
+    along[axis] = static_cast<float>(sign);
+    tip = EndCentre(mesh, mesh.positions, along, &end_radius);
+  } else {
     // The head: the vertices within 20 % of the length of the far end; its long direction the
     // other box axis along which they spread farthest.
     std::vector<Eigen::Vector3f> head;
