@@ -3,6 +3,8 @@
 # with seeds SEED+1..SEED+8, the detector, the 3D estimate, and the estimate again with 30 % of the
 # detections replaced by random false ones. Prints one line per tool and the totals.
 #   scripts/eval_motion_tip.sh [SEED] [OUT] [SEQUENCES_PER_TOOL]   (defaults 7000 /tmp/motion-eval 2)
+# MOTION_TIP_ARGS (environment): extra detector options for `toolframe motion-tip`, e.g.
+# MOTION_TIP_ARGS="--canny-low 30 --canny-high 80". Sequences already in OUT are reused.
 set -euo pipefail
 seed=${1:-7000}; out=${2:-/tmp/motion-eval}; count=${3:-2}
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,7 +22,9 @@ for tool in drill pencil flat-screwdriver screwdriver file allen-key machinist-h
   [ -f "$d/dataset.json" ] || "$bin" synth motion-tip --out "$d" --count "$count" --seed $((seed + i)) \
       --tool "$tool" --image-format jpg > /dev/null
   rm -rf "$o"; mkdir -p "$o"
-  "$bin" motion-tip --dataset "$d" --out "$o" --threads 1 --track --json > "$o/summary.json" || true
+  # shellcheck disable=SC2086
+  "$bin" motion-tip --dataset "$d" --out "$o" --threads 1 --track ${MOTION_TIP_ARGS:-} --json \
+      > "$o/summary.json" || true
   "$bin" eval motion-tip --dataset "$d" --detections "$o/detections.jsonl" --tool "$o/tool.json" \
       --tracks "$o/tracks.jsonl" --json > "$o/eval.json"
   $py "$here/scripts/corrupt_detections.py" "$o/detections.jsonl" "$o/corrupt.jsonl" --share 0.3 \
