@@ -389,6 +389,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   double mt_sigma_t = 0, mt_sigma_f = 0, mt_mixing = 0;
   CLI::Option* mt_sigma_t_opt = motion_tip_detect_cmd->add_option(
       "--sigma-t-px", mt_sigma_t, "Detection noise of true detections (default: EM)");
+  motion_tip_detect_cmd->add_option(
+      "--max-sigma-t-px", motion_tip_options.max_sigma_t_px,
+      "EM's ceiling on the detection noise; a grasp reaching it is refused (detections that do "
+      "not agree on one tip)");
   CLI::Option* mt_sigma_f_opt = motion_tip_detect_cmd->add_option(
       "--sigma-f-px", mt_sigma_f, "Spread of false detections (default: the half diagonal)");
   CLI::Option* mt_mixing_opt = motion_tip_detect_cmd->add_option(

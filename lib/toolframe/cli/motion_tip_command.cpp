@@ -48,6 +48,7 @@ nlohmann::json Config(const MotionTipCommandOptions& o) {
                       {"min_observations", o.min_observations},
                       {"solver", o.nelder_mead ? "nelder-mead" : "ceres"}};
   j["sigma_t_px"] = o.sigma_t_px ? nlohmann::json(*o.sigma_t_px) : nlohmann::json("em");
+  j["max_sigma_t_px"] = o.max_sigma_t_px;
   j["sigma_f_px"] = o.sigma_f_px   ? nlohmann::json(*o.sigma_f_px)
                     : o.em_sigma_f ? nlohmann::json("em")
                                    : nlohmann::json("half diagonal");
@@ -97,9 +98,11 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
   }
   if (!(options.prior_radius_m > 0) || !(options.min_rotation_spread_deg >= 0) ||
       options.min_observations < 2 || (options.sigma_t_px && !(*options.sigma_t_px > 0)) ||
+      !(options.max_sigma_t_px > 0 && std::isfinite(options.max_sigma_t_px)) ||
       (options.sigma_f_px && !(*options.sigma_f_px > 0)) ||
       (options.mixing && !(*options.mixing >= 0 && *options.mixing < 1))) {
-    err << "error: --prior-radius-m, --sigma-t-px, --sigma-f-px > 0, --mixing in [0, 1), "
+    err << "error: --prior-radius-m, --sigma-t-px, --max-sigma-t-px, --sigma-f-px > 0, --mixing in "
+           "[0, 1), "
            "--min-rotation-deg >= 0, --min-observations >= 2\n";
     return kExitBadInput;
   }
@@ -147,6 +150,7 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
                                                                  : "tool";
   tip_estimation::EstimateOptions eo;
   eo.sigma_t_px = options.sigma_t_px;
+  eo.max_sigma_t_px = options.max_sigma_t_px;
   eo.sigma_f_px = options.sigma_f_px;
   eo.mixing = options.mixing;
   eo.estimate_sigma_f = options.em_sigma_f;

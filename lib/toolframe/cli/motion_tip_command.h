@@ -8,6 +8,7 @@
 #include <string>
 
 #include "toolframe/motion_tip/detector.h"
+#include "toolframe/tip_estimation/estimator.h"
 
 namespace toolframe::cli {
 
@@ -18,6 +19,8 @@ struct MotionTipCommandOptions {
   std::string name;  // the tool's name in tool.json; "" = the dataset's tool name, else "tool"
   motion_tip::DetectorOptions detector;
   std::optional<double> sigma_t_px, sigma_f_px, mixing;  // unset: EM / the image
+  // EM's ceiling on sigma_t; reaching it refuses the grasp (tip_estimation::EstimateOptions).
+  double max_sigma_t_px = tip_estimation::EstimateOptions{}.max_sigma_t_px;
   double prior_radius_m = 1.0;
   double min_rotation_spread_deg = 10.0;
   int min_observations = 6;

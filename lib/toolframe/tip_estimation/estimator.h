@@ -60,9 +60,11 @@ struct EstimateOptions {
   Prior prior;
   Solver solver = Solver::kCeres;
   int max_em_iterations = 30;
-  // EM's ceiling on sigma_t (px): EM reaching it refuses the estimate (on false detections alone
-  // chance clusters of rays are fitted with sigma_t of 15-40 px; see docs/tip-estimation.md).
-  double max_sigma_t_px = 10.0;
+  // EM's ceiling on sigma_t (px): EM reaching it refuses the estimate. On false detections alone
+  // chance clusters of rays are fitted with sigma_t of 15-40 px; on motion-tip's grasps whose
+  // detections split between two features (a hammer's face and peen) with 7.6-9.9 px, while every
+  // grasp estimated within 5 mm had at most 6.8 px (docs/tip-estimation.md).
+  double max_sigma_t_px = 7.2;
   // Refusals: fewer detections than this, or views that do not differ enough.
   int min_observations = 6;
   // The hand's orientation relative to the camera must span at least this (the largest angle
