@@ -101,9 +101,8 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
       !(options.max_sigma_t_px > 0 && std::isfinite(options.max_sigma_t_px)) ||
       (options.sigma_f_px && !(*options.sigma_f_px > 0)) ||
       (options.mixing && !(*options.mixing >= 0 && *options.mixing < 1))) {
-    err << "error: --prior-radius-m, --sigma-t-px, --max-sigma-t-px, --sigma-f-px > 0, --mixing in "
-           "[0, 1), "
-           "--min-rotation-deg >= 0, --min-observations >= 2\n";
+    err << "error: --prior-radius-m, --sigma-t-px, --max-sigma-t-px, --sigma-f-px > 0, "
+           "--mixing in [0, 1), --min-rotation-deg >= 0, --min-observations >= 2\n";
     return kExitBadInput;
   }
   const std::optional<dataset::Dataset> data =
