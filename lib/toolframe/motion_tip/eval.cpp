@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "toolframe/core/error.h"
@@ -13,13 +14,17 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-double TipRadiusPx(const std::filesystem::path& label_file, const Eigen::Vector2d& tip,
-                   double window) {
+// The 16-bit instance labels of a frame as int32 (read once per frame by TipTargets).
+cv::Mat1i ReadLabels(const std::filesystem::path& label_file) {
   const cv::Mat labels = cv::imread(label_file.string(), cv::IMREAD_UNCHANGED);
   if (labels.empty()) throw InputError(label_file.string(), "", "cannot read the label image");
   if (labels.channels() != 1) throw InputError(label_file.string(), "", "expected one channel");
   cv::Mat1i l;
   labels.convertTo(l, CV_32S);
+  return l;
+}
+
+double TipRadiusPx(const cv::Mat1i& l, const Eigen::Vector2d& tip, double window) {
   int n = 0;
   const int r = static_cast<int>(std::ceil(window));
   for (int y = static_cast<int>(tip.y()) - r; y <= static_cast<int>(tip.y()) + r; ++y) {
@@ -29,6 +34,39 @@ double TipRadiusPx(const std::filesystem::path& label_file, const Eigen::Vector2
     }
   }
   return std::sqrt(n / kPi);
+}
+
+// The visible tip targets of a frame: its tip (index 0) when `primary_only`, else also every
+// visible one of other_tips. Each end's pixel is its role "image", else "left"; its tolerance
+// max(min_tolerance_px, the radius from that role's label image, read once for the frame).
+std::vector<TipTarget> TipTargets(const dataset::TruthFrame& t,
+                                  const std::filesystem::path& dataset_dir,
+                                  const EvalOptions& options, bool primary_only) {
+  std::vector<TipTarget> tips;
+  std::map<std::string, cv::Mat1i> labels;  // role -> labels, read on first use
+  auto add = [&](const std::map<std::string, Eigen::Vector2d>& tip_px, bool visible, int index) {
+    const auto px =
+        tip_px.find("image") != tip_px.end() ? tip_px.find("image") : tip_px.find("left");
+    if (!visible || px == tip_px.end()) return;
+    TipTarget target;
+    target.px = px->second;
+    target.index = index;
+    double radius = 0;
+    const auto lf = t.label_files.find(px->first);
+    if (lf != t.label_files.end()) {
+      auto it = labels.find(px->first);
+      if (it == labels.end())
+        it = labels.emplace(px->first, ReadLabels(dataset_dir / lf->second)).first;
+      radius = TipRadiusPx(it->second, px->second, options.radius_window_px);
+    }
+    target.tolerance_px = std::max(options.min_tolerance_px, radius);
+    tips.push_back(target);
+  };
+  add(t.tip_px, t.tip_visible, 0);
+  if (primary_only) return tips;
+  for (std::size_t k = 0; k < t.other_tips.size(); ++k)
+    add(t.other_tips[k].tip_px, t.other_tips[k].tip_visible, static_cast<int>(k) + 1);
+  return tips;
 }
 
 }  // namespace
@@ -116,41 +154,17 @@ EvalReport Evaluate(const dataset::Truth& truth, const std::filesystem::path& da
 
 bool TipAndTolerance(const dataset::TruthFrame& t, const std::filesystem::path& dataset_dir,
                      const EvalOptions& options, Eigen::Vector2d* tip_px, double* tolerance_px) {
-  const auto px =
-      t.tip_px.find("image") != t.tip_px.end() ? t.tip_px.find("image") : t.tip_px.find("left");
-  if (!t.tip_visible || px == t.tip_px.end()) return false;
-  *tip_px = px->second;
-  double radius = 0;
-  const auto lf = t.label_files.find(px->first);
-  if (lf != t.label_files.end())
-    radius = TipRadiusPx(dataset_dir / lf->second, px->second, options.radius_window_px);
-  *tolerance_px = std::max(options.min_tolerance_px, radius);
+  const std::vector<TipTarget> tips = TipTargets(t, dataset_dir, options, true);
+  if (tips.empty()) return false;
+  *tip_px = tips.front().px;
+  *tolerance_px = tips.front().tolerance_px;
   return true;
 }
 
 std::vector<TipTarget> VisibleTips(const dataset::TruthFrame& t,
                                    const std::filesystem::path& dataset_dir,
                                    const EvalOptions& options) {
-  std::vector<TipTarget> tips;
-  TipTarget primary;
-  if (TipAndTolerance(t, dataset_dir, options, &primary.px, &primary.tolerance_px))
-    tips.push_back(primary);
-  for (std::size_t k = 0; k < t.other_tips.size(); ++k) {
-    const dataset::OtherTipTruth& o = t.other_tips[k];
-    const auto px =
-        o.tip_px.find("image") != o.tip_px.end() ? o.tip_px.find("image") : o.tip_px.find("left");
-    if (!o.tip_visible || px == o.tip_px.end()) continue;
-    TipTarget other;
-    other.px = px->second;
-    other.index = static_cast<int>(k) + 1;
-    double radius = 0;
-    const auto lf = t.label_files.find(px->first);
-    if (lf != t.label_files.end())
-      radius = TipRadiusPx(dataset_dir / lf->second, px->second, options.radius_window_px);
-    other.tolerance_px = std::max(options.min_tolerance_px, radius);
-    tips.push_back(other);
-  }
-  return tips;
+  return TipTargets(t, dataset_dir, options, false);
 }
 
 TrackEval EvaluateTracks(const dataset::Truth& truth, const std::filesystem::path& dataset_dir,
