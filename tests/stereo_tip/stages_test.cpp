@@ -243,5 +243,36 @@ TEST(Stages, NoExtensionWithoutABitOrForALineAtTheBackgroundsDepth) {
                    .has_value());
 }
 
+TEST(Stages, TheExtensionsCorridorTakesTheBitsDisparityNotSgbms) {
+  // A region (the chuck) and an extension of 40 steps to the right at disparity 50, in a window
+  // where SGBM gave 80 around the bit's end (the target beside the tip) and 20 elsewhere.
+  cv::Mat1b contour(60, 120, uchar(0));
+  contour(cv::Rect(0, 20, 30, 20)).setTo(255);
+  cv::Mat1f disparity(contour.size(), 20.0f);
+  disparity(cv::Rect(60, 20, 30, 20)).setTo(80.0f);
+  disparity(cv::Rect(0, 20, 30, 20)).setTo(45.0f);
+  BitExtension e;
+  e.start_px = Eigen::Vector2d(29, 30);
+  e.end_px = Eigen::Vector2d(69, 30);
+  e.length_px = 40;
+  for (int s = 1; s <= 40; ++s) e.samples.emplace_back(29 + s, 30, 50.0);
+  DrawExtension(e, 4, &contour, &disparity);
+  // The contour's closing (as the detector's, 2 px) adds pixels around the bit's end.
+  cv::morphologyEx(contour, contour, cv::MORPH_CLOSE,
+                   cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  int outside = 0;
+  for (int y = 0; y < contour.rows; ++y)
+    for (int x = 30; x < contour.cols; ++x)
+      if (contour(y, x)) {
+        ++outside;
+        // Exact: every such pixel is a copy of a step's disparity.
+        EXPECT_EQ(disparity(y, x), 50.0f) << "at " << x << ", " << y;
+      }
+  EXPECT_GE(outside, 3 * 40);
+  // The region keeps SGBM's.
+  EXPECT_EQ(disparity(30, 10), 45.0f);
+  EXPECT_EQ(disparity(25, 27), 45.0f);  // beyond the steps' own 3 x 3
+}
+
 }  // namespace
 }  // namespace toolframe::stereo_tip

@@ -293,27 +293,18 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       const std::optional<BitExtension> extension = ExtendAlongBit(
           left, right, roi.tl(), contour, disparity, target_px - Eigen::Vector2d(roi.x, roi.y), eo);
       if (extension && !o.debug_dir.empty()) {
-        std::fprintf(stderr, "%s extension: (%.1f %.1f) -> (%.1f %.1f), %.1f px, %zu steps on\n",
+        std::fprintf(stderr,
+                     "%s extension: (%.1f %.1f) -> (%.1f %.1f), %.1f px, %zu steps on, disparity "
+                     "%.2f -> %.2f\n",
                      frame.id.c_str(), extension->start_px.x() + roi.x,
                      extension->start_px.y() + roi.y, extension->end_px.x() + roi.x,
-                     extension->end_px.y() + roi.y, extension->length_px,
-                     extension->samples.size());
+                     extension->end_px.y() + roi.y, extension->length_px, extension->samples.size(),
+                     extension->samples.empty() ? 0.0 : extension->samples.front().z(),
+                     extension->samples.empty() ? 0.0 : extension->samples.back().z());
       }
       if (extension) {
         depth_map = disparity.clone();
-        for (const Eigen::Vector3d& s : extension->samples) {
-          const cv::Point c(static_cast<int>(std::lround(s.x())),
-                            static_cast<int>(std::lround(s.y())));
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const cv::Point q = c + cv::Point(dx, dy);
-              if (q.x < 0 || q.y < 0 || q.x >= contour.cols || q.y >= contour.rows) continue;
-              contour(q) = 255;
-              depth_map(q) = static_cast<float>(s.z());
-            }
-        }
-        cv::line(contour, cv::Point2d(extension->start_px.x(), extension->start_px.y()),
-                 cv::Point2d(extension->end_px.x(), extension->end_px.y()), 255, 3);
+        DrawExtension(*extension, 2 + std::max(0, o.contour_close_px), &contour, &depth_map);
       }
       d.times.extension = Ms(t, Clock::now());
       t = Clock::now();

@@ -726,4 +726,51 @@ std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1
   return best;
 }
 
+void DrawExtension(const BitExtension& extension, int reach_px, cv::Mat1b* contour,
+                   cv::Mat1f* disparity) {
+  if (contour->size() != disparity->size())
+    throw std::invalid_argument("DrawExtension: image sizes differ");
+  const cv::Mat1b region = contour->clone();
+  for (const Eigen::Vector3d& s : extension.samples) {
+    const cv::Point c(static_cast<int>(std::lround(s.x())), static_cast<int>(std::lround(s.y())));
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const cv::Point q = c + cv::Point(dx, dy);
+        if (q.x < 0 || q.y < 0 || q.x >= contour->cols || q.y >= contour->rows) continue;
+        (*contour)(q) = 255;
+        (*disparity)(q) = static_cast<float>(s.z());
+      }
+  }
+  cv::line(*contour, cv::Point2d(extension.start_px.x(), extension.start_px.y()),
+           cv::Point2d(extension.end_px.x(), extension.end_px.y()), 255, 3);
+  if (extension.samples.empty()) return;
+  // The corridor: every pixel outside the region within reach_px of the segment.
+  const Eigen::Vector2d a = extension.start_px, b = extension.end_px, ab = b - a;
+  const double len2 = std::max(1e-9, ab.squaredNorm());
+  const int x0 = std::max(0, static_cast<int>(std::floor(std::min(a.x(), b.x()) - reach_px))),
+            x1 = std::min(contour->cols - 1,
+                          static_cast<int>(std::ceil(std::max(a.x(), b.x()) + reach_px))),
+            y0 = std::max(0, static_cast<int>(std::floor(std::min(a.y(), b.y()) - reach_px))),
+            y1 = std::min(contour->rows - 1,
+                          static_cast<int>(std::ceil(std::max(a.y(), b.y()) + reach_px)));
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
+      if (region(y, x)) continue;
+      const Eigen::Vector2d p(x, y);
+      const double along = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
+      if ((a + along * ab - p).norm() > reach_px) continue;
+      const Eigen::Vector3d* nearest = &extension.samples.front();
+      double best = std::numeric_limits<double>::infinity();
+      for (const Eigen::Vector3d& s : extension.samples) {
+        const double dist = (s.head<2>() - p).squaredNorm();
+        if (dist < best) {
+          best = dist;
+          nearest = &s;
+        }
+      }
+      (*disparity)(y, x) = static_cast<float>(nearest->z());
+    }
+  }
+}
+
 }  // namespace toolframe::stereo_tip

@@ -134,4 +134,12 @@ std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1
                                            const Eigen::Vector2d& target_px,
                                            const BitExtensionOptions& options);
 
+// Step 3b's result drawn into the window's contour and disparity map: each step 3 x 3 with its
+// disparity, the segment 3 px wide, and every pixel outside the region within `reach_px` of the
+// segment (what the line and the contour's closing may add) given its nearest step's disparity.
+// SGBM's there is what lost the bit (the background's, or the target's beside the tip), and the
+// right image's region is carried over by these disparities (docs/stereo-tip.md, step 3b).
+void DrawExtension(const BitExtension& extension, int reach_px, cv::Mat1b* contour,
+                   cv::Mat1f* disparity);
+
 }  // namespace toolframe::stereo_tip
