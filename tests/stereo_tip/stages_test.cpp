@@ -81,6 +81,52 @@ TEST(Stages, TipAxisAndSecondPointOfABitOnItsChuck) {
   EXPECT_NEAR(second.aspect_ratio, 80.0 / 6.0, 80.0 / 6.0 - 80.0 / 7.0);
 }
 
+// Step 5d: a bit 5 px wide and 80 px long going down from its free end (y = 20) into a chuck
+// (y 100-140), its mask wiggling 3 px either way every 16 rows as a block-matched thin bit's
+// does, so that no straight line from the tip stays inside it for long.
+cv::Mat1b WigglingBitOnChuck() {
+  cv::Mat1b m(160, 100, uchar(0));
+  for (int k = 0; k < 5; ++k) {
+    const int shift = k % 2 == 0 ? 0 : (k % 4 == 1 ? 3 : -3);
+    m(cv::Rect(48 + shift, 20 + 16 * k, 5, 16)).setTo(255);
+  }
+  m(cv::Rect(30, 100, 40, 40)).setTo(255);
+  return m;
+}
+
+TEST(Stages, TheAxisWalkedOnFindsTheChuckBeyondTheLongestInsideLine) {
+  const cv::Mat1b mask = WigglingBitOnChuck();
+  std::optional<TipAndAxis> axis = FindTipAndAxis(mask, {50.0, 0.0});
+  ASSERT_TRUE(axis.has_value());
+  EXPECT_NEAR(axis->tip_px.y(), 20.0, 1.0);
+  // The paper's axis stops inside the bit, and so would its second point.
+  ASSERT_LT(axis->length_px, 60.0);
+  SecondPoint second = FindSecondPoint(mask, *axis);
+  ASSERT_LT(second.distance_px, 60.0);
+  // Walked within 2 px of the refitted centre line, the axis reaches through the chuck.
+  RefineAxis(mask, 2, 20.0, &*axis, &second);
+  EXPECT_GT(axis->length_px, 110.0);
+  // The second point where the bit enters the chuck (y = 100), within 2 px of quantisation; the
+  // axis within 3 degrees of the bit's (the wiggles average out across it).
+  EXPECT_NEAR(second.px.y(), 100.0, 2.0);
+  EXPECT_GT(axis->direction.y(), std::cos(3.0 * M_PI / 180));
+  EXPECT_GT(second.aspect_ratio, 80.0 / 12.0);  // the widest wiggle: 5 + 2 x 3 px
+  // Within 20 degrees of the rows the walk is not taken (docs/stereo-tip.md, step 5d).
+  const cv::Mat1b turned = WigglingBitOnChuck().t();
+  std::optional<TipAndAxis> row_axis = FindTipAndAxis(turned, {0.0, 50.0});
+  ASSERT_TRUE(row_axis.has_value());
+  SecondPoint row_second = FindSecondPoint(turned, *row_axis);
+  const double before = row_second.distance_px;
+  RefineAxis(turned, 2, 20.0, &*row_axis, &row_second);
+  EXPECT_EQ(row_second.distance_px, before);
+  // A walk along a mask within the tolerance: exactly to its last pixel (y = 139).
+  TipAndAxis down;
+  down.tip_px = Eigen::Vector2d(50, 20);
+  down.direction = Eigen::Vector2d(0, 1);
+  EXPECT_EQ(WalkAlongAxis(mask, down, 3), 119.0);
+  EXPECT_LT(WalkAlongAxis(mask, down, 0), 20.0);
+}
+
 // Step 5c on a grey image: a bright bit 4 px wide and 70 px long leaving a shaded chuck 20 px
 // wide (a ramp across it, as on a lit cylinder), over a blurred texture, a dark line crossing the
 // bit, the whole turned by 25 degrees (bilinear, so no edge falls on the pixel grid).

@@ -234,6 +234,14 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                   "The paper's axis only (no refit through the centre line, 5b)");
   stereo_tip_detect_cmd->add_flag("--no-bit-extension", no_extension,
                                   "Do not follow the bit beyond the depth region (step 3b)");
+  stereo_tip_detect_cmd->add_option(
+      "--axis-walk-px", so.axis_walk_tolerance_px,
+      "Step 5d: walk the refitted axis on along the contour within this many px (0: off)");
+  stereo_tip_detect_cmd->add_option("--axis-walk-min-row-deg", so.axis_walk_min_row_angle_deg,
+                                    "Step 5d: only for axes at least this far from the rows");
+  bool raw_right_axis = false;
+  stereo_tip_detect_cmd->add_flag("--raw-right-axis", raw_right_axis,
+                                  "Check ii against the right image's longest inside line");
   stereo_tip_detect_cmd->add_option("--extension-cone-deg", so.extension.cone_deg,
                                     "Step 3b: directions searched around the region's end, deg");
   stereo_tip_detect_cmd->add_option("--extension-contrast", so.extension.min_contrast_grey,
@@ -297,6 +305,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   stereo_tip_detect_cmd->add_option(
       "--max-width-diameters", so.max_width_diameters,
       "Sanity check: the bit at most this many times the dataset's tip diameter wide (0: off)");
+  stereo_tip_detect_cmd->add_option(
+      "--border-margin-px", so.border_margin_px,
+      "Sanity check: the tip at least this far inside both images, px (0: off)");
   stereo_tip_detect_cmd->add_option("--axis-tolerance-deg", so.axis_tolerance_deg,
                                     "Sanity check: axis reprojection in the right image, deg");
 
@@ -622,6 +633,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (stereo_tip_detect_cmd->parsed()) {
       so.levelset = with_levelset;
       so.extend_bit = !no_extension;
+      so.refine_right_axis = !raw_right_axis;
       so.centre_line_axis = !longest_line;
       so.disparity.three_way = !sgbm_five_way;
       return RunStereoTip(stereo_tip_options, out, err);

@@ -320,6 +320,9 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
     SecondPoint second = FindSecondPoint(contour, *axis);
+    if (!o.debug_dir.empty())
+      std::fprintf(stderr, "%s axis: %.1f px inside, second point %.1f px, ratio %.2f\n",
+                   frame.id.c_str(), axis->length_px, second.distance_px, second.aspect_ratio);
     const double bit_length = frame.tool.tip_length_m ? *frame.tool.tip_length_m : o.bit_length_m;
     // The 3D distance from the tip to the axis point `distance_px` along it, through the
     // disparity along the bit (as step 6 computes it; < 0 without one), and the paper's check i.
@@ -350,9 +353,9 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       }
     }
     if (o.centre_line_axis) {
-      const TipAndAxis refined = CentreLineAxis(contour, *axis, second.distance_px);
-      axis->tip_px = refined.tip_px;
-      axis->direction = refined.direction;
+      // Step 5b, and 5d (toolframe's): the axis refitted through the centre line, walked on
+      // along the contour and the second point sought again (RefineAxis).
+      RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, &*axis, &second);
       second.px = axis->tip_px + axis->direction * second.distance_px;
     }
     // Step 5c, a second opinion where the depth region's location fails check i: the rectangle
@@ -429,6 +432,12 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
           const cv::Mat1b right_contour = Refine(right(right_roi), carried, o, target_right_px,
                                                  o.levelset_disc_bit_lengths * bit_px);
           right_axis = FindTipAndAxis(right_contour, target_right_px);
+          // The same refinement as the left's, so that the two tips and axes compare.
+          if (right_axis && o.centre_line_axis && o.refine_right_axis) {
+            SecondPoint right_second = FindSecondPoint(right_contour, *right_axis);
+            RefineAxis(right_contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg,
+                       &*right_axis, &right_second);
+          }
           if (right_axis) right_axis->tip_px += Eigen::Vector2d(right_roi.x, right_roi.y);
         }
       }
@@ -526,6 +535,21 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
         d.check_reason = "the tip ends at something " +
                          FormatFixed((p_tip.z() - nearest) * 1000, 0) +
                          " mm nearer to the camera: occluded";
+      }
+    }
+    // (v, toolframe's) A tip on the image's edge is where the image ends, not the bit: the
+    // bit may go on out of view (in either image).
+    if (d.checks_passed && o.border_margin_px > 0) {
+      auto margin = [&](const Eigen::Vector2d& p) {
+        return std::min(std::min(p.x(), size.width - 1.0 - p.x()),
+                        std::min(p.y(), size.height - 1.0 - p.y()));
+      };
+      double edge = margin(tip_rect);
+      if (right_axis) edge = std::min(edge, margin(right_axis->tip_px));
+      if (edge < o.border_margin_px) {
+        d.checks_passed = false;
+        d.check_reason = "the tip is " + FormatFixed(std::max(0.0, edge), 1) +
+                         " px from the image's edge: the bit may go on out of view";
       }
     }
     if (d.checks_passed && !right_axis) {

@@ -91,6 +91,14 @@ struct DetectorOptions {
   double aspect_threshold = 2.0;
   // Step 5b: the axis refitted through the bit's cross-section centres up to the second point.
   bool centre_line_axis = true;
+  // Step 5d: the refitted axis walked on along the contour (within this many px across it; 0:
+  // off) and the second point sought again along it.
+  int axis_walk_tolerance_px = 2;
+  // ... only for an axis at least this far from the image rows (along them SGBM's depth on the
+  // bit is unreliable, and the too-short second point's check i was what rejected it).
+  double axis_walk_min_row_angle_deg = 20.0;
+  // The right image's tip and axis refined the same way (steps 5b, 5d) before check ii.
+  bool refine_right_axis = true;
   // When the largest ratio's location is not a plausible bit length away (sanity check i), the
   // next local maximum of the ratio (above the threshold) that is.
   bool second_point_by_length = false;
@@ -118,6 +126,9 @@ struct DetectorOptions {
   // toolframe's fourth check: the bit's width (the second point's rectangle at the tip's depth) at
   // most this many times the dataset's tip_diameter_m; 0 (or no diameter given) skips it.
   double max_width_diameters = 6.0;
+  // toolframe's fifth check: the tip at least this many px inside the rectified images (a bit
+  // cut off by the image's edge ends there); 0 disables it.
+  double border_margin_px = 4.0;
   double axis_tolerance_deg = 10.0;
   int threads = 1;
   // Non-empty: writes each frame's stages there as PNGs (<id>_disparity, _region, _initial,

@@ -369,6 +369,44 @@ TipAndAxis CentreLineAxis(const cv::Mat1b& mask, const TipAndAxis& axis, double 
   return out;
 }
 
+double WalkAlongAxis(const cv::Mat1b& mask, const TipAndAxis& axis, int tolerance_px) {
+  const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());
+  const int limit = mask.rows + mask.cols;
+  int last = 0, misses = 0;
+  for (int t = 1; t <= limit; ++t) {
+    const Eigen::Vector2d c = axis.tip_px + axis.direction * t;
+    bool near = false;
+    for (int k = -tolerance_px; k <= tolerance_px && !near; ++k)
+      near = Inside(mask, c.x() + k * n.x(), c.y() + k * n.y());
+    if (near) {
+      last = t;
+      misses = 0;
+    } else if (++misses > 1) {
+      break;
+    }
+  }
+  return last;
+}
+
+void RefineAxis(const cv::Mat1b& mask, int walk_tolerance_px, double walk_min_row_angle_deg,
+                TipAndAxis* axis, SecondPoint* second) {
+  for (int round = 0; round < 4; ++round) {
+    const TipAndAxis refined = CentreLineAxis(mask, *axis, second->distance_px);
+    axis->tip_px = refined.tip_px;
+    axis->direction = refined.direction;
+    if (walk_tolerance_px <= 0 || round == 3) break;
+    if (std::abs(axis->direction.y()) < std::sin(walk_min_row_angle_deg * M_PI / 180.0)) break;
+    TipAndAxis walked = *axis;
+    walked.length_px = WalkAlongAxis(mask, *axis, walk_tolerance_px);
+    if (walked.length_px <= second->distance_px + 1.0) break;
+    const SecondPoint further = FindSecondPoint(mask, walked);
+    if (further.distance_px <= second->distance_px + 1.0) break;
+    *second = further;
+    axis->length_px = walked.length_px;
+  }
+  second->px = axis->tip_px + axis->direction * second->distance_px;
+}
+
 std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, const cv::Mat1b& mask,
                                                   const TipAndAxis& axis, double length_px) {
   const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());

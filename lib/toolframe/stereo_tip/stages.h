@@ -98,6 +98,20 @@ std::optional<SecondPoint> BitEndFromImage(const cv::Mat1b& grey, const TipAndAx
                                            double max_distance_px,
                                            const BitEndOptions& options = {});
 
+// How far the axis runs along the mask from the tip: the last t at which the mask has a pixel
+// within `tolerance_px` across the axis, a single step without one bridged (step 5d,
+// docs/stereo-tip.md). The longest inside line stops where a thin bit's contour wiggles by a
+// pixel or two; this does not.
+double WalkAlongAxis(const cv::Mat1b& mask, const TipAndAxis& axis, int tolerance_px);
+
+// Steps 5b and 5d: the axis refitted through the centre line up to the second point
+// (CentreLineAxis); then, with `walk_tolerance_px` > 0, walked on along the mask
+// (WalkAlongAxis), the second point sought again along it (FindSecondPoint), and refitted,
+// while the second point moves further (at most 3 rounds), unless the axis is within
+// `walk_min_row_angle_deg` of the image rows. `second->px` ends on the final axis.
+void RefineAxis(const cv::Mat1b& mask, int walk_tolerance_px, double walk_min_row_angle_deg,
+                TipAndAxis* axis, SecondPoint* second);
+
 // Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
 // the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
 // cross-section at each step, two rounds of rejection beyond 3 MAD). nullopt with fewer than 5
