@@ -65,6 +65,30 @@ TEST(Detector, TheWidthCheckRejectsWhatIsWiderThanTheBitsDiameterAllows) {
   EXPECT_GT(wide, 10);
 }
 
+TEST(Detector, TheEdgeCheckRejectsATipNearTheImagesEdge) {
+  // Check v: with a margin of half the image's height every tip is "near the edge" and every
+  // frame found by default is rejected, naming the distance; without the check (0) the demo's
+  // frames come out as with the default 4 px (none of its tips lies that near an edge).
+  const dataset::Dataset data = dataset::Dataset::Open(Demo());
+  DetectorOptions strict, off;
+  strict.border_margin_px = 240.0;
+  off.border_margin_px = 0.0;
+  const std::vector<Detection> a = DetectAll(data, strict), b = DetectAll(data, off),
+                               c = DetectAll(data, DetectorOptions{});
+  ASSERT_EQ(a.size(), c.size());
+  int rejected = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_NE(a[i].status, Status::kFound) << a[i].frame_id;
+    if (c[i].status == Status::kFound) {
+      EXPECT_EQ(a[i].status, Status::kRejected) << a[i].frame_id;
+      EXPECT_NE(a[i].reason.find("from the image's edge"), std::string::npos) << a[i].reason;
+      ++rejected;
+    }
+    EXPECT_EQ(b[i].status, c[i].status) << b[i].frame_id;
+  }
+  EXPECT_GT(rejected, 10);
+}
+
 // Step 6's surface-to-axis shift moves each 3D point along its own ray, by the set share of the
 // dataset's bit radius in depth, and nothing else (the demo's rig is rectified, so its rectified
 // frame is the camera's).
