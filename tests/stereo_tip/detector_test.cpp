@@ -41,52 +41,45 @@ TEST(Detector, DemoDatasetRegressionBounds) {
   }
 }
 
-TEST(Detector, TheWidthCheckRejectsWhatIsWiderThanTheBitsDiameterAllows) {
-  // The demo's bit is 6 mm across and its matched mask 8-11 mm wide: allowed half a diameter,
-  // nothing passes, and each rejection names the width; at the default (6 diameters) the same
-  // frames are found as without the check.
+// A sanity check set so strict that nothing passes rejects every frame the defaults find, each
+// naming the check's `reason`, and switched off it changes no default outcome on the demo.
+void ExpectStrictRejectsEveryFoundAndOffChangesNothing(const DetectorOptions& strict,
+                                                       const DetectorOptions& off,
+                                                       const std::string& reason) {
   const dataset::Dataset data = dataset::Dataset::Open(Demo());
-  DetectorOptions strict, off;
-  strict.max_width_diameters = 0.5;
-  off.max_width_diameters = 0.0;
-  const std::vector<Detection> a = DetectAll(data, strict), b = DetectAll(data, off),
-                               c = DetectAll(data, DetectorOptions{});
-  ASSERT_EQ(a.size(), b.size());
-  int wide = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_NE(a[i].status, Status::kFound) << a[i].frame_id;
-    if (b[i].status == Status::kFound) {
-      EXPECT_EQ(a[i].status, Status::kRejected) << a[i].frame_id;
-      EXPECT_NE(a[i].reason.find("mm wide"), std::string::npos) << a[i].reason;
-      ++wide;
-    }
-    EXPECT_EQ(b[i].status, c[i].status) << b[i].frame_id;
-  }
-  EXPECT_GT(wide, 10);
-}
-
-TEST(Detector, TheEdgeCheckRejectsATipNearTheImagesEdge) {
-  // Check v: with a margin of half the image's height every tip is "near the edge" and every
-  // frame found by default is rejected, naming the distance; without the check (0) the demo's
-  // frames come out as with the default 4 px (none of its tips lies that near an edge).
-  const dataset::Dataset data = dataset::Dataset::Open(Demo());
-  DetectorOptions strict, off;
-  strict.border_margin_px = 240.0;
-  off.border_margin_px = 0.0;
   const std::vector<Detection> a = DetectAll(data, strict), b = DetectAll(data, off),
                                c = DetectAll(data, DetectorOptions{});
   ASSERT_EQ(a.size(), c.size());
+  ASSERT_EQ(b.size(), c.size());
   int rejected = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_NE(a[i].status, Status::kFound) << a[i].frame_id;
     if (c[i].status == Status::kFound) {
       EXPECT_EQ(a[i].status, Status::kRejected) << a[i].frame_id;
-      EXPECT_NE(a[i].reason.find("from the image's edge"), std::string::npos) << a[i].reason;
+      EXPECT_NE(a[i].reason.find(reason), std::string::npos) << a[i].reason;
       ++rejected;
     }
     EXPECT_EQ(b[i].status, c[i].status) << b[i].frame_id;
   }
   EXPECT_GT(rejected, 10);
+}
+
+TEST(Detector, TheWidthCheckRejectsWhatIsWiderThanTheBitsDiameterAllows) {
+  // The demo's bit is 6 mm across and its matched mask 8-11 mm wide: allowed half a diameter,
+  // nothing passes; at the default (6 diameters) the same frames are found as without the check.
+  DetectorOptions strict, off;
+  strict.max_width_diameters = 0.5;
+  off.max_width_diameters = 0.0;
+  ExpectStrictRejectsEveryFoundAndOffChangesNothing(strict, off, "mm wide");
+}
+
+TEST(Detector, TheEdgeCheckRejectsATipNearTheImagesEdge) {
+  // Check v: with a margin of half the image's height every tip is near the edge; at the
+  // default 4 px none of the demo's tips is, so it finds what it finds without the check.
+  DetectorOptions strict, off;
+  strict.border_margin_px = 240.0;
+  off.border_margin_px = 0.0;
+  ExpectStrictRejectsEveryFoundAndOffChangesNothing(strict, off, "from the image's edge");
 }
 
 // Step 6's surface-to-axis shift moves each 3D point along its own ray, by the set share of the
