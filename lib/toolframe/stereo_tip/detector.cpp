@@ -356,7 +356,6 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       // Step 5b, and 5d (toolframe's): the axis refitted through the centre line, walked on
       // along the contour and the second point sought again (RefineAxis).
       RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, &*axis, &second);
-      second.px = axis->tip_px + axis->direction * second.distance_px;
     }
     // Step 5c, a second opinion where the depth region's location fails check i: the rectangle
     // of the grey image's cross-sections (the depth region fattens a thin bit near the chuck, or
