@@ -127,6 +127,53 @@ TEST(Stages, TheAxisWalkedOnFindsTheChuckBeyondTheLongestInsideLine) {
   EXPECT_LT(WalkAlongAxis(mask, down, 0), 20.0);
 }
 
+// Step 5e: a bright bit 5 px wide running right from its free end (x = 20) into a shaded chuck
+// (x 90-130, 25 px wide) on a plain background, the depth region fattening the bit to 11 px over
+// its last 25 px before the chuck, as semi-global matching does there.
+struct FattenedBit {
+  cv::Mat1b grey, mask;
+};
+FattenedBit FattenedBitOnChuck() {
+  FattenedBit f;
+  f.grey = cv::Mat1b(100, 160, uchar(90));
+  f.grey(cv::Rect(20, 48, 70, 5)).setTo(200);
+  // The chuck, a lit cylinder: 200 at its centre row, 40 levels darker at its rim.
+  for (int x = 90; x < 130; ++x)
+    for (int y = 38; y < 63; ++y)
+      f.grey(y, x) = static_cast<uchar>(200 - 40 * std::abs(y - 50) / 12);
+  f.mask = cv::Mat1b(f.grey.size(), uchar(0));
+  f.mask(cv::Rect(20, 48, 45, 5)).setTo(255);
+  f.mask(cv::Rect(65, 45, 25, 11)).setTo(255);
+  f.mask(cv::Rect(90, 38, 40, 25)).setTo(255);
+  return f;
+}
+
+TEST(Stages, TheImagesEdgesTrimAFattenedBitSoTheSecondPointReachesTheChuck) {
+  const FattenedBit f = FattenedBitOnChuck();
+  const std::optional<TipAndAxis> axis = FindTipAndAxis(f.mask, {0.0, 50.0});
+  ASSERT_TRUE(axis.has_value());
+  ASSERT_NEAR(axis->tip_px.x(), 20.0, 1.0);
+  // The depth region's widths: the second point where the fattening starts (x = 65, +-2 px of
+  // quantisation), short of the chuck.
+  EXPECT_NEAR(FindSecondPoint(f.mask, *axis).px.x(), 65.0, 2.0);
+  // Trimmed to the image's edges the bit stays 5 px wide up to the chuck (x = 90, +-2 px).
+  const SecondPoint trimmed = FindSecondPoint(f.mask, *axis, 6.0, &f.grey);
+  EXPECT_NEAR(trimmed.px.x(), 90.0, 2.0);
+  EXPECT_GT(trimmed.aspect_ratio, 70.0 / 7.0);  // 5 px, +-1 px of edge quantisation either side
+  // Across the chuck the shading's slope (5 levels per px) is no edge: the silhouette's width,
+  // 25 px within 2, not the bright centre's.
+  EXPECT_NEAR(ImageWidthInRun(f.grey, {110.0, 50.0}, {0.0, 1.0}, -12.0, 12.0), 25.0, 2.0);
+  // Clutter inside the fattened run, a bright line 2 px above the bit (rows 45-46): its edge is
+  // the outermost, and the width runs from it (44.5) to the bit's far edge (52.5), +-1 px, not
+  // the bit's 5 px.
+  cv::Mat1b cluttered = f.grey.clone();
+  cluttered(cv::Rect(65, 45, 25, 2)).setTo(255);
+  EXPECT_NEAR(ImageWidthInRun(cluttered, {75.0, 50.0}, {0.0, 1.0}, -5.0, 5.0), 8.0, 1.0);
+  // No edge at all (the bit on a background of its own grey): no width, the region's is kept.
+  const cv::Mat1b plain(100, 160, uchar(90));
+  EXPECT_LT(ImageWidthInRun(plain, {75.0, 50.0}, {0.0, 1.0}, -5.0, 5.0), 0.0);
+}
+
 // Step 5c on a grey image: a bright bit 4 px wide and 70 px long leaving a shaded chuck 20 px
 // wide (a ramp across it, as on a lit cylinder), over a blurred texture, a dark line crossing the
 // bit, the whole turned by 25 degrees (bilinear, so no edge falls on the pixel grid).

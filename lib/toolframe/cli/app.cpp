@@ -239,6 +239,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "Step 5d: walk the refitted axis on along the contour within this many px (0: off)");
   stereo_tip_detect_cmd->add_option("--axis-walk-min-row-deg", so.axis_walk_min_row_angle_deg,
                                     "Step 5d: only for axes at least this far from the rows");
+  bool region_widths = false;
+  stereo_tip_detect_cmd->add_flag(
+      "--region-widths", region_widths,
+      "Step 5: the second point from the depth region's widths alone (no 5e image trimming)");
   bool raw_right_axis = false;
   stereo_tip_detect_cmd->add_flag("--raw-right-axis", raw_right_axis,
                                   "Check ii against the right image's longest inside line");
@@ -633,6 +637,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     if (stereo_tip_detect_cmd->parsed()) {
       so.levelset = with_levelset;
       so.extend_bit = !no_extension;
+      so.image_trimmed_width = !region_widths;
       so.refine_right_axis = !raw_right_axis;
       so.centre_line_axis = !longest_line;
       so.disparity.three_way = !sgbm_five_way;

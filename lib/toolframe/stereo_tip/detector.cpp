@@ -319,7 +319,19 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     const Eigen::Vector2d roi_origin(roi.x, roi.y);
     std::optional<TipAndAxis> axis = FindTipAndAxis(contour, target_px - roi_origin);
     if (!axis) throw Failure{Status::kNotFound, "no line from the tip inside the contour"};
-    SecondPoint second = FindSecondPoint(contour, *axis);
+    const cv::Mat1b left_window = left(roi);
+    const cv::Mat1b* trim_grey = o.image_trimmed_width ? &left_window : nullptr;
+    SecondPoint second = FindSecondPoint(contour, *axis, 6.0, trim_grey);
+    // With the trimmed widths the frame's decision (the aspect ratio, the ROC) stays the depth
+    // region's own, as the paper's: trimmed, a chuck or a handle looks elongated too.
+    double region_ratio = -1.0;
+    if (trim_grey) {
+      TipAndAxis a = *axis;
+      SecondPoint s = FindSecondPoint(contour, a);
+      if (o.centre_line_axis)
+        RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, &a, &s);
+      region_ratio = s.aspect_ratio;
+    }
     if (!o.debug_dir.empty())
       std::fprintf(stderr, "%s axis: %.1f px inside, second point %.1f px, ratio %.2f\n",
                    frame.id.c_str(), axis->length_px, second.distance_px, second.aspect_ratio);
@@ -355,7 +367,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     if (o.centre_line_axis) {
       // Step 5b, and 5d (toolframe's): the axis refitted through the centre line, walked on
       // along the contour and the second point sought again (RefineAxis).
-      RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, &*axis, &second);
+      RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, &*axis, &second,
+                 trim_grey);
     }
     // Step 5c, a second opinion where the depth region's location fails check i: the rectangle
     // of the grey image's cross-sections (the depth region fattens a thin bit near the chuck, or
@@ -377,7 +390,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       }
     }
     d.has_geometry = true;
-    d.aspect_ratio = second.aspect_ratio;
+    d.aspect_ratio = region_ratio >= 0.0 ? region_ratio : second.aspect_ratio;
     tip_rect = axis->tip_px + roi_origin;
     second_rect = second.px + roi_origin;
 
@@ -433,9 +446,11 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
           right_axis = FindTipAndAxis(right_contour, target_right_px);
           // The same refinement as the left's, so that the two tips and axes compare.
           if (right_axis && o.centre_line_axis && o.refine_right_axis) {
-            SecondPoint right_second = FindSecondPoint(right_contour, *right_axis);
+            const cv::Mat1b right_window = right(right_roi);
+            const cv::Mat1b* right_grey = o.image_trimmed_width ? &right_window : nullptr;
+            SecondPoint right_second = FindSecondPoint(right_contour, *right_axis, 6.0, right_grey);
             RefineAxis(right_contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg,
-                       &*right_axis, &right_second);
+                       &*right_axis, &right_second, right_grey);
           }
           if (right_axis) right_axis->tip_px += Eigen::Vector2d(right_roi.x, right_roi.y);
         }

@@ -54,6 +54,10 @@ struct DetectorOptions {
   DisparityOptions disparity;
   // toolframe's step 3b: the bit followed in both images beyond the depth region's end.
   bool extend_bit = true;
+  // toolframe's step 5e: the second point's rectangle measured on the depth region's
+  // cross-sections trimmed to the grey image's outermost edges within them (SGBM fattens a thin
+  // bit near its chuck); the decision (the aspect ratio) stays the region's. Off: the paper's.
+  bool image_trimmed_width = true;
   BitExtensionOptions extension;
   // The working window: a square around the target's pixel, this many bit lengths (the dataset's
   // tool prior, else bit_length_m, else 0.1 m) either side, and depths within depth_margin_m of

@@ -23,6 +23,18 @@ bool Inside(const cv::Mat1b& mask, double x, double y) {
   return ix >= 0 && iy >= 0 && ix < mask.cols && iy < mask.rows && mask(iy, ix) != 0;
 }
 
+// Bilinear grey value at (x, y); false outside the image.
+bool Sample(const cv::Mat1b& image, double x, double y, double* value) {
+  if (!(x >= 0.0 && y >= 0.0 && x <= image.cols - 1.0 && y <= image.rows - 1.0)) return false;
+  const int x0 = std::min(static_cast<int>(x), image.cols - 2 < 0 ? 0 : image.cols - 2);
+  const int y0 = std::min(static_cast<int>(y), image.rows - 2 < 0 ? 0 : image.rows - 2);
+  const double fx = x - x0, fy = y - y0;
+  const int x1 = std::min(x0 + 1, image.cols - 1), y1 = std::min(y0 + 1, image.rows - 1);
+  *value = (1 - fy) * ((1 - fx) * image(y0, x0) + fx * image(y0, x1)) +
+           fy * ((1 - fx) * image(y1, x0) + fx * image(y1, x1));
+  return true;
+}
+
 // The mask's contiguous run through c along the normal n: its ends lo <= 0 <= hi (half pixels).
 void CrossSection(const cv::Mat1b& mask, const Eigen::Vector2d& c, const Eigen::Vector2d& n,
                   double* lo, double* hi) {
@@ -304,8 +316,34 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
   return std::nullopt;
 }
 
+double ImageWidthInRun(const cv::Mat1b& grey, const Eigen::Vector2d& c, const Eigen::Vector2d& n,
+                       double lo, double hi) {
+  const int a = static_cast<int>(std::floor(lo)) - 3, b = static_cast<int>(std::ceil(hi)) + 3;
+  std::vector<double> g;
+  for (int s = a; s <= b; ++s) {
+    double v = 0.0;
+    if (!Sample(grey, c.x() + n.x() * s, c.y() + n.y() * s, &v)) return -1.0;
+    g.push_back(v);
+  }
+  std::vector<double> slope(g.size(), 0.0);
+  double strongest = 0.0;
+  for (std::size_t k = 1; k + 1 < g.size(); ++k) {
+    slope[k] = 0.5 * std::abs(g[k + 1] - g[k - 1]);
+    strongest = std::max(strongest, slope[k]);
+  }
+  const double edge = std::max(8.0, 0.4 * strongest);
+  int first = -1, last = -1;
+  for (std::size_t k = 2; k + 2 < g.size(); ++k) {
+    if (slope[k] >= edge && slope[k] >= slope[k - 1] && slope[k] >= slope[k + 1]) {
+      if (first < 0) first = static_cast<int>(k);
+      last = static_cast<int>(k);
+    }
+  }
+  return first >= 0 && last - first >= 2 ? last - first : -1.0;
+}
+
 std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
-                                               double min_distance_px) {
+                                               double min_distance_px, const cv::Mat1b* grey) {
   const Eigen::Vector2d n(-axis.direction.y(), axis.direction.x());
   const int steps = static_cast<int>(std::floor(axis.length_px));
   // The mask's cross-section through each axis point, both sides.
@@ -315,6 +353,11 @@ std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipA
     double lo = 0.0, hi = 0.0;
     CrossSection(mask, c, n, &lo, &hi);
     raw[static_cast<std::size_t>(t)] = hi - lo + 1.0;
+    if (grey) {
+      const double w = ImageWidthInRun(*grey, c, n, lo, hi);
+      if (w > 0)
+        raw[static_cast<std::size_t>(t)] = std::min(raw[static_cast<std::size_t>(t)], w + 1.0);
+    }
   }
   std::vector<SecondPoint> curve;
   double width = 1.0;  // the tight rectangle's width so far (at least one pixel)
@@ -340,8 +383,10 @@ std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipA
   return out;
 }
 
-SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px) {
-  const std::vector<SecondPoint> candidates = SecondPointCandidates(mask, axis, min_distance_px);
+SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis, double min_distance_px,
+                            const cv::Mat1b* grey) {
+  const std::vector<SecondPoint> candidates =
+      SecondPointCandidates(mask, axis, min_distance_px, grey);
   return candidates.empty() ? SecondPoint{} : candidates.front();
 }
 
@@ -389,7 +434,7 @@ double WalkAlongAxis(const cv::Mat1b& mask, const TipAndAxis& axis, int toleranc
 }
 
 void RefineAxis(const cv::Mat1b& mask, int walk_tolerance_px, double walk_min_row_angle_deg,
-                TipAndAxis* axis, SecondPoint* second) {
+                TipAndAxis* axis, SecondPoint* second, const cv::Mat1b* grey) {
   for (int round = 0; round < 4; ++round) {
     const TipAndAxis refined = CentreLineAxis(mask, *axis, second->distance_px);
     axis->tip_px = refined.tip_px;
@@ -399,7 +444,7 @@ void RefineAxis(const cv::Mat1b& mask, int walk_tolerance_px, double walk_min_ro
     TipAndAxis walked = *axis;
     walked.length_px = WalkAlongAxis(mask, *axis, walk_tolerance_px);
     if (walked.length_px <= second->distance_px + 1.0) break;
-    const SecondPoint further = FindSecondPoint(mask, walked);
+    const SecondPoint further = FindSecondPoint(mask, walked, 6.0, grey);
     if (further.distance_px <= second->distance_px + 1.0) break;
     *second = further;
     axis->length_px = walked.length_px;
@@ -423,22 +468,6 @@ std::optional<Eigen::Vector2d> DisparityAlongAxis(const cv::Mat1f& disparity, co
   }
   return RobustLineFit(samples, 2, 0.1);
 }
-
-namespace {
-
-// Bilinear grey value at (x, y); false outside the image.
-bool Sample(const cv::Mat1b& image, double x, double y, double* value) {
-  if (!(x >= 0.0 && y >= 0.0 && x <= image.cols - 1.0 && y <= image.rows - 1.0)) return false;
-  const int x0 = std::min(static_cast<int>(x), image.cols - 2 < 0 ? 0 : image.cols - 2);
-  const int y0 = std::min(static_cast<int>(y), image.rows - 2 < 0 ? 0 : image.rows - 2);
-  const double fx = x - x0, fy = y - y0;
-  const int x1 = std::min(x0 + 1, image.cols - 1), y1 = std::min(y0 + 1, image.rows - 1);
-  *value = (1 - fy) * ((1 - fx) * image(y0, x0) + fx * image(y0, x1)) +
-           fy * ((1 - fx) * image(y1, x0) + fx * image(y1, x1));
-  return true;
-}
-
-}  // namespace
 
 std::optional<SecondPoint> BitEndFromImage(const cv::Mat1b& grey, const TipAndAxis& axis,
                                            double max_distance_px, const BitEndOptions& o) {

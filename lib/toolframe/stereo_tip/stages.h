@@ -72,11 +72,25 @@ struct SecondPoint {
 // mask's cross-sections up to there; the location maximising length / width is where the bit
 // leaves the chuck (paper 1, sec. 4.1). Candidates from `min_distance_px` to the axis length.
 SecondPoint FindSecondPoint(const cv::Mat1b& mask, const TipAndAxis& axis,
-                            double min_distance_px = 6.0);
+                            double min_distance_px = 6.0, const cv::Mat1b* grey = nullptr);
+// With `grey` (the window's grey image), step 5e (toolframe's, docs/stereo-tip.md): each
+// cross-section's width is at most the distance between the grey image's outermost edges within
+// it (ImageWidthInRun), since SGBM fattens a thin bit near its chuck and the widening would
+// otherwise place the second point mid-bit.
 // Every local maximum of that ratio along the axis (each the last location before a widening),
 // largest ratio first; FindSecondPoint is the first.
 std::vector<SecondPoint> SecondPointCandidates(const cv::Mat1b& mask, const TipAndAxis& axis,
-                                               double min_distance_px = 6.0);
+                                               double min_distance_px = 6.0,
+                                               const cv::Mat1b* grey = nullptr);
+
+// Step 5e's width of the grey image across the mask's run [lo, hi] (px from c along the unit
+// normal n, CrossSection's): the distance between the outermost local maxima of the profile's
+// slope within the run widened by 1 px that reach max(8 grey levels per px, 0.4 x the strongest
+// slope there), whole pixels; -1 without two such edges 2 px apart or outside the image. The
+// outermost, so that a lit cylinder's shading inside its silhouette does not narrow it; clutter
+// inside a fattened run leaves its edges outermost and the run untrimmed.
+double ImageWidthInRun(const cv::Mat1b& grey, const Eigen::Vector2d& c, const Eigen::Vector2d& n,
+                       double lo, double hi);
 
 // toolframe's step 5b: the axis refitted through the centres of the mask's cross-sections from
 // the tip to `length_px` along it (least squares, one round of 3-MAD rejection), the tip moved
@@ -110,7 +124,7 @@ double WalkAlongAxis(const cv::Mat1b& mask, const TipAndAxis& axis, int toleranc
 // while the second point moves further (at most 3 rounds), unless the axis is within
 // `walk_min_row_angle_deg` of the image rows. `second->px` ends on the final axis.
 void RefineAxis(const cv::Mat1b& mask, int walk_tolerance_px, double walk_min_row_angle_deg,
-                TipAndAxis* axis, SecondPoint* second);
+                TipAndAxis* axis, SecondPoint* second, const cv::Mat1b* grey = nullptr);
 
 // Robust disparity at distances t along the axis from the tip: a line d(t) = a + b t fitted to
 // the disparities of the mask's pixels along the segment [0, second.distance_px] (median of a 3 px
