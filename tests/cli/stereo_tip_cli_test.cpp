@@ -56,6 +56,13 @@ TEST(StereoTipCli, BadOptionsAndInputsExitTwoNamingTheProblem) {
   auto r = RunArgs({"stereo-tip", "--dataset", kDemo, "--out", out, "--sgbm-block-size", "4"});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("--sgbm-block-size"));
+  // Check i's bounds: the lower under 1, the upper over 1.
+  r = RunArgs({"stereo-tip", "--dataset", kDemo, "--out", out, "--min-length-fraction", "1.2"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--min-length-fraction"));
+  r = RunArgs({"stereo-tip", "--dataset", kDemo, "--out", out, "--max-length-fraction", "0.9"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--max-length-fraction"));
   r = RunArgs({"stereo-tip", "--dataset", (tmp.path() / "none").string(), "--out", out});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("none"));

@@ -239,6 +239,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "Step 5d: walk the refitted axis on along the contour within this many px (0: off)");
   stereo_tip_detect_cmd->add_option("--axis-walk-min-row-deg", so.axis_walk_min_row_angle_deg,
                                     "Step 5d: only for axes at least this far from the rows");
+  stereo_tip_detect_cmd->add_option("--min-length-fraction", so.min_length_fraction,
+                                    "Check i: the two points at least this many bit lengths apart");
+  stereo_tip_detect_cmd->add_option("--max-length-fraction", so.max_length_fraction,
+                                    "Check i: the two points at most this many bit lengths apart");
   bool region_widths = false;
   stereo_tip_detect_cmd->add_flag(
       "--region-widths", region_widths,

@@ -350,7 +350,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       return pa.allFinite() && pb.allFinite() ? (pa - pb).norm() : -1.0;
     };
     auto plausible = [&](double length) {
-      return length >= 2.0 / 3.0 * bit_length && length <= 4.0 / 3.0 * bit_length;
+      return length >= o.min_length_fraction * bit_length &&
+             length <= o.max_length_fraction * bit_length;
     };
     // toolframe's: of the ratio's local maxima, the largest whose 3D distance from the tip is a
     // plausible bit length (the paper's check i), when the largest overall is not.
@@ -510,7 +511,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     if (bit_length > 0 && !plausible(d.measured_length_m)) {
       d.checks_passed = false;
       d.check_reason = "the two points are " + FormatFixed(d.measured_length_m * 1000, 1) +
-                       " mm apart, not within 2/3..4/3 of the " +
+                       " mm apart, not within " + FormatFixed(o.min_length_fraction, 2) + ".." +
+                       FormatFixed(o.max_length_fraction, 2) + " of the " +
                        FormatFixed(bit_length * 1000, 1) + " mm bit";
     }
     // (iv, toolframe's) The bit is thin: the rectangle's width at the tip's depth at most
@@ -675,6 +677,10 @@ std::string DetectorOptions::Problem() const {
   if (!(depth_jump_px > 0)) return "--depth-jump-px: must be > 0";
   if (expand_px < 0 || expand_px > 50) return "--expand-px: in 0..50";
   if (!(aspect_threshold > 0)) return "--aspect-threshold: must be > 0";
+  if (!(min_length_fraction > 0 && min_length_fraction < 1))
+    return "--min-length-fraction: in (0, 1)";
+  if (!(max_length_fraction > 1 && max_length_fraction < 10))
+    return "--max-length-fraction: in (1, 10)";
   if (depth_from != "disparity" && depth_from != "both-images")
     return "--depth-from: disparity or both-images";
   if (threads < 1 || threads > 256) return "--threads: in 1..256";

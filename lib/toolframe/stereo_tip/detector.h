@@ -119,10 +119,13 @@ struct DetectorOptions {
   // Step 6: both 3D points moved away from the camera by this many bit radii (the dataset's
   // tip_diameter_m / 2; skipped without one): the matched depth is the bit's near surface's.
   double surface_to_axis_radii = 0.785;  // pi / 4: a cylinder's visible half, averaged
-  // Sanity checks (sec. 4.1): the two points' distance within [2/3, 4/3] of the bit length
-  // (from the dataset's tool prior, else this; <= 0: unknown, check skipped); their reprojection
-  // onto the right image within these of the tip and axis found there.
+  // Sanity checks (sec. 4.1): the two points' distance within [min, max]_length_fraction of the bit
+  // length (from the dataset's tool prior, else this; <= 0: unknown, check skipped); their
+  // reprojection onto the right image within these of the tip and axis found there.
   double bit_length_m = 0.0;
+  // Check i's bounds, fractions of the bit length (the paper's: 2/3 and 4/3).
+  double min_length_fraction = 2.0 / 3.0;
+  double max_length_fraction = 4.0 / 3.0;
   double reprojection_tolerance_px = 4.0;
   // toolframe's third check: beyond the tip along the axis nothing is nearer by more than this
   // (m); 0 disables it.
