@@ -177,6 +177,17 @@ void DrawOverlay(const cv::Mat& left, const cv::Rect& roi, const cv::Mat1b& cont
                   std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
+// Steps 5, 5b and 5d on one image's contour: the second point (widths trimmed to `grey`'s
+// edges, step 5e, when given), the axis refitted and walked on in place.
+SecondPoint LocateSecondPoint(const cv::Mat1b& contour, const DetectorOptions& o,
+                              const cv::Mat1b* grey, TipAndAxis* axis) {
+  SecondPoint second = FindSecondPoint(contour, *axis, 6.0, grey);
+  if (o.centre_line_axis)
+    RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, axis, &second,
+               grey);
+  return second;
+}
+
 Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame& frame,
                       const DetectorOptions& o, const std::string& overlays_dir) {
   Detection d;
@@ -327,10 +338,7 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     double region_ratio = -1.0;
     if (trim_grey) {
       TipAndAxis a = *axis;
-      SecondPoint s = FindSecondPoint(contour, a);
-      if (o.centre_line_axis)
-        RefineAxis(contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg, &a, &s);
-      region_ratio = s.aspect_ratio;
+      region_ratio = LocateSecondPoint(contour, o, nullptr, &a).aspect_ratio;
     }
     if (!o.debug_dir.empty())
       std::fprintf(stderr, "%s axis: %.1f px inside, second point %.1f px, ratio %.2f\n",
@@ -448,10 +456,8 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
           // The same refinement as the left's, so that the two tips and axes compare.
           if (right_axis && o.centre_line_axis && o.refine_right_axis) {
             const cv::Mat1b right_window = right(right_roi);
-            const cv::Mat1b* right_grey = o.image_trimmed_width ? &right_window : nullptr;
-            SecondPoint right_second = FindSecondPoint(right_contour, *right_axis, 6.0, right_grey);
-            RefineAxis(right_contour, o.axis_walk_tolerance_px, o.axis_walk_min_row_angle_deg,
-                       &*right_axis, &right_second, right_grey);
+            LocateSecondPoint(right_contour, o, o.image_trimmed_width ? &right_window : nullptr,
+                              &*right_axis);
           }
           if (right_axis) right_axis->tip_px += Eigen::Vector2d(right_roi.x, right_roi.y);
         }

@@ -35,6 +35,35 @@ bool Sample(const cv::Mat1b& image, double x, double y, double* value) {
   return true;
 }
 
+// The grey profile across the line at base + t u (along the unit normal n, at s = from - 1 ..
+// to + 1 px, each the mean over the cross-sections t - along .. t + along) and its slope |dg/ds|
+// by central differences at s = from..to, in (*slope)[s - from + 1] (the two end entries 0); the
+// largest slope in *strongest. False where a sample leaves the image. Shared by step 5c's and
+// step 5e's edge searches.
+bool ProfileSlope(const cv::Mat1b& grey, const Eigen::Vector2d& base, double t,
+                  const Eigen::Vector2d& u, const Eigen::Vector2d& n, int from, int to, int along,
+                  std::vector<double>* slope, double* strongest) {
+  const std::size_t size = static_cast<std::size_t>(to - from + 3);
+  std::vector<double> g(size);
+  for (int s = from - 1; s <= to + 1; ++s) {
+    double sum = 0.0;
+    for (int a = -along; a <= along; ++a) {
+      const Eigen::Vector2d q = base + (t + a) * u + s * n;
+      double v = 0.0;
+      if (!Sample(grey, q.x(), q.y(), &v)) return false;
+      sum += v;
+    }
+    g[static_cast<std::size_t>(s - from + 1)] = sum / (2.0 * along + 1.0);
+  }
+  slope->assign(size, 0.0);
+  *strongest = 0.0;
+  for (std::size_t k = 1; k + 1 < size; ++k) {
+    (*slope)[k] = 0.5 * std::abs(g[k + 1] - g[k - 1]);
+    *strongest = std::max(*strongest, (*slope)[k]);
+  }
+  return true;
+}
+
 // The mask's contiguous run through c along the normal n: its ends lo <= 0 <= hi (half pixels).
 void CrossSection(const cv::Mat1b& mask, const Eigen::Vector2d& c, const Eigen::Vector2d& n,
                   double* lo, double* hi) {
@@ -319,21 +348,13 @@ std::optional<TipAndAxis> FindTipAndAxis(const cv::Mat1b& mask, const Eigen::Vec
 double ImageWidthInRun(const cv::Mat1b& grey, const Eigen::Vector2d& c, const Eigen::Vector2d& n,
                        double lo, double hi) {
   const int a = static_cast<int>(std::floor(lo)) - 3, b = static_cast<int>(std::ceil(hi)) + 3;
-  std::vector<double> g;
-  for (int s = a; s <= b; ++s) {
-    double v = 0.0;
-    if (!Sample(grey, c.x() + n.x() * s, c.y() + n.y() * s, &v)) return -1.0;
-    g.push_back(v);
-  }
-  std::vector<double> slope(g.size(), 0.0);
+  std::vector<double> slope;
   double strongest = 0.0;
-  for (std::size_t k = 1; k + 1 < g.size(); ++k) {
-    slope[k] = 0.5 * std::abs(g[k + 1] - g[k - 1]);
-    strongest = std::max(strongest, slope[k]);
-  }
+  if (!ProfileSlope(grey, c, 0.0, Eigen::Vector2d::Zero(), n, a + 1, b - 1, 0, &slope, &strongest))
+    return -1.0;
   const double edge = std::max(8.0, 0.4 * strongest);
   int first = -1, last = -1;
-  for (std::size_t k = 2; k + 2 < g.size(); ++k) {
+  for (std::size_t k = 2; k + 2 < slope.size(); ++k) {
     if (slope[k] >= edge && slope[k] >= slope[k - 1] && slope[k] >= slope[k + 1]) {
       if (first < 0) first = static_cast<int>(k);
       last = static_cast<int>(k);
@@ -476,30 +497,10 @@ std::optional<SecondPoint> BitEndFromImage(const cv::Mat1b& grey, const TipAndAx
   const int T = static_cast<int>(std::floor(max_distance_px));
   std::vector<double> width;  // width[t - 1], t = 1..; ends where the profile leaves the image
   width.reserve(static_cast<std::size_t>(T));
-  std::vector<double> g(static_cast<std::size_t>(2 * S + 3)), slope(g.size());
+  std::vector<double> slope;  // |dg/ds| at s = -S..S, index s + S + 1
   for (int t = 1; t <= T; ++t) {
-    bool inside = true;
-    for (int s = -S - 1; s <= S + 1 && inside; ++s) {
-      double sum = 0.0;
-      for (int a = -1; a <= 1; ++a) {
-        const Eigen::Vector2d q = axis.tip_px + (t + a) * u + s * n;
-        double v = 0.0;
-        if (!Sample(grey, q.x(), q.y(), &v)) {
-          inside = false;
-          break;
-        }
-        sum += v;
-      }
-      g[static_cast<std::size_t>(s + S + 1)] = sum / 3.0;
-    }
-    if (!inside) break;
-    // |dg/ds| at s = -S..S (index s + S + 1), and the profile's strongest edge.
     double strongest = 0.0;
-    for (int s = -S; s <= S; ++s) {
-      const std::size_t k = static_cast<std::size_t>(s + S + 1);
-      slope[k] = 0.5 * std::abs(g[k + 1] - g[k - 1]);
-      strongest = std::max(strongest, slope[k]);
-    }
+    if (!ProfileSlope(grey, axis.tip_px, t, u, n, -S, S, 1, &slope, &strongest)) break;
     const double edge = std::max(o.min_edge_grey, o.edge_fraction * strongest);
     // The nearest edge on each side: a local maximum of the slope of at least `edge`.
     auto nearest = [&](int sign) {
