@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <random>
 
 namespace toolframe::motion_tip {
@@ -177,6 +178,99 @@ TEST(MotionTipStages, ARefusedCandidateSuppressesNothing) {
       InterestPoints(edges, w, cv::Size(400, 400), raw, 5, not_strong);
   ASSERT_FALSE(admitted.empty());
   EXPECT_TRUE(near_weak(admitted[0])) << admitted[0].centre_px.transpose();
+}
+
+// Moving edge pixels (weight 20) of a pencil seen from the side along +x: a body of half-width 4 px
+// from x = 100 to 160, then a cone narrowing to its point at (190, 150), whose last 4 px give no
+// edge (a pale point, as Canny sees it). Normals point outward.
+void AddPencil(std::vector<EdgeMotion>* edges, std::vector<double>* w) {
+  auto add = [&](double x, double y, const Eigen::Vector2d& n) {
+    EdgeMotion e;
+    e.px = Eigen::Vector2d(x, y);
+    e.normal = n.normalized();
+    edges->push_back(e);
+    w->push_back(20.0);
+  };
+  for (int x = 100; x < 160; ++x) {
+    add(x, 146, {0, -1});
+    add(x, 154, {0, 1});
+  }
+  for (int x = 160; x <= 186; ++x) {
+    const double half = 4.0 * (190 - x) / 30.0;
+    add(x, 150 - half, {4.0 / 30.0, -1});
+    add(x, 150 + half, {4.0 / 30.0, 1});
+  }
+}
+
+TEST(MotionTipStages, EndAlongAxisCarriesAConesSidePointToItsLastEdge) {
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  AddPencil(&edges, &w);
+  // The operator's candidate on the cone's upper side, 14 px short of the point, its apex pointing
+  // across the pencil (as seen on the pencil sequences): scale 3 px.
+  Candidate c;
+  c.centre_px = Eigen::Vector2d(176, 151);
+  c.px = Eigen::Vector2d(176, 148);
+  c.scale_px = 3.0;
+  const Eigen::Vector2d hand(0, 150);
+  const std::optional<Eigen::Vector2d> p = EndAlongAxis(edges, w, c, hand, 15.0, 3.0);
+  ASSERT_TRUE(p.has_value());
+  // Along the axis to the last edge, x = 186 (within 0.5 px: the edges lie on whole pixels and the
+  // axis is within a degree of x); across, it keeps the candidate's offset (y 148, within 0.5 px).
+  EXPECT_NEAR(p->x(), 186.0, 0.5) << p->transpose();
+  EXPECT_NEAR(p->y(), 148.0, 0.5) << p->transpose();
+  // At most max_extend_px: with 5 px it stops at x <= 181.
+  const std::optional<Eigen::Vector2d> short_reach = EndAlongAxis(edges, w, c, hand, 5.0, 3.0);
+  ASSERT_TRUE(short_reach.has_value());
+  EXPECT_LE(short_reach->x(), 181.0 + 1e-9);
+  // A hand on the other side turns the axis round: the point is carried back along the body, away
+  // from that hand (the tool's far end is away from the hand).
+  const std::optional<Eigen::Vector2d> back =
+      EndAlongAxis(edges, w, c, Eigen::Vector2d(400, 150), 15.0, 3.0);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_LT(back->x(), c.px.x());
+}
+
+TEST(MotionTipStages, EndAlongAxisLeavesRoundEndsAndGapsAlone) {
+  // A ring of radius 8 px: its normals point every way, so there is no axis (nothing returned).
+  std::vector<EdgeMotion> ring;
+  std::vector<double> w;
+  for (int k = 0; k < 50; ++k) {
+    const double t = 2 * M_PI * k / 50.0;
+    EdgeMotion e;
+    e.px = Eigen::Vector2d(200 + 8 * std::cos(t), 150 + 8 * std::sin(t));
+    e.normal = Eigen::Vector2d(std::cos(t), std::sin(t));
+    ring.push_back(e);
+    w.push_back(20.0);
+  }
+  Candidate c;
+  c.centre_px = Eigen::Vector2d(200, 150);
+  c.px = Eigen::Vector2d(206, 150);
+  c.scale_px = 8.0;
+  EXPECT_FALSE(EndAlongAxis(ring, w, c, Eigen::Vector2d(0, 150), 15.0, 3.0).has_value());
+  // A bar's end at x = 186 with a moving clutter edge 5 px beyond it on the axis: the 5 px gap is
+  // more than the chain's 3 px, so the point stops at the end.
+  std::vector<EdgeMotion> edges;
+  std::vector<double> wb;
+  AddPencil(&edges, &wb);
+  for (int y = 140; y <= 160; ++y) {
+    EdgeMotion e;
+    e.px = Eigen::Vector2d(191, y);
+    e.normal = Eigen::Vector2d(0, 1);
+    edges.push_back(e);
+    wb.push_back(20.0);
+  }
+  Candidate t;
+  t.centre_px = Eigen::Vector2d(183, 150);
+  t.px = Eigen::Vector2d(184, 150);
+  t.scale_px = 3.0;
+  const std::optional<Eigen::Vector2d> p =
+      EndAlongAxis(edges, wb, t, Eigen::Vector2d(0, 150), 15.0, 1.0);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->x(), 186.0, 0.5) << p->transpose();
+  // Edges that move with the global model (weight <= 2) are no chain.
+  std::vector<double> still(wb.size(), 1.0);
+  EXPECT_FALSE(EndAlongAxis(edges, still, t, Eigen::Vector2d(0, 150), 15.0, 1.0).has_value());
 }
 
 TEST(MotionTipStages, NoMotionNoCandidate) {

@@ -368,6 +368,15 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "The distal choice only while the global motion is below this");
   motion_tip_detect_cmd->add_option("--distal-tie-px", mo.distal_tie_px,
                                     "Distances from the hand this near the farthest are a tie");
+  motion_tip_detect_cmd->add_flag("--extend-along-axis,!--no-extend-along-axis",
+                                  mo.extend_along_axis,
+                                  "Robot frames: the chosen point carried along the tool's axis to "
+                                  "its last moving edge (on)");
+  motion_tip_detect_cmd->add_option("--axis-extend-px", mo.axis_extend_px,
+                                    "How far along the axis the point may be carried, px");
+  motion_tip_detect_cmd->add_option(
+      "--axis-min-anisotropy", mo.axis_min_anisotropy,
+      "The nearby edges' normals this many times more across the axis than along it");
   CLI::Option* exclusion_radius_opt = motion_tip_detect_cmd->add_option(
       "--hand-exclusion-m", mo.hand_exclusion_radius_m,
       "The hand capsule's radius, m: robot-frame candidates on its image are dropped (0: off). "

@@ -165,6 +165,15 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     }
     if (static_cast<int>(d.candidates.size()) > keep)
       d.candidates.resize(static_cast<std::size_t>(keep));
+    // Stage 6c: the chosen candidate's point carried along the tool's axis to its last edge.
+    if (o.extend_along_axis && !frame.demonstration && frame.has_hand_pose &&
+        frame.camera_from_hand.translation.z() > 0 && !d.candidates.empty()) {
+      Candidate& first = d.candidates.front();
+      if (const std::optional<Eigen::Vector2d> p =
+              EndAlongAxis(motions, weights, first, cam.Project(frame.camera_from_hand.translation),
+                           o.axis_extend_px, o.axis_min_anisotropy))
+        first.px = *p;
+    }
     t2 = Clock::now();
     d.times.interest = Ms(t, t2);
     if (d.candidates.empty()) {
@@ -298,6 +307,8 @@ std::string DetectorOptions::Problem() const {
   if (threads < 0) return "--threads: must be >= 0";
   if (!(distal_fraction >= 0 && distal_fraction <= 1)) return "--distal-fraction: must be in 0..1";
   if (!(distal_tie_px >= 0)) return "--distal-tie-px: must be >= 0";
+  if (!(axis_extend_px >= 0)) return "--axis-extend-px: must be >= 0";
+  if (!(axis_min_anisotropy >= 1)) return "--axis-min-anisotropy: must be >= 1";
   if (!(distal_max_global_px >= 0)) return "--distal-max-global-px: must be >= 0";
   if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
       !hand_exclusion_to_m.allFinite())

@@ -81,6 +81,13 @@ struct DetectorOptions {
   // Only with a still camera: the global motion moves no image corner by more than this (px per
   // frame); otherwise the strongest.
   double distal_max_global_px = 0.5;
+  // Robot frames with a hand pose: the chosen candidate's point carried along the tool's axis to
+  // the last moving edge chained to it, at most axis_extend_px (stage 6c, toolframe's: the
+  // operator's apex falls short of a thin, pointed end such as a pencil's). The axis is the local
+  // orientation of the moving edges, needed axis_min_anisotropy times more across than along.
+  bool extend_along_axis = true;
+  double axis_extend_px = 15.0;
+  double axis_min_anisotropy = 3.0;
   int robot_candidates = 1;           // per frame with a hand pose (the first)
   int demonstration_candidates = 10;  // per demonstration frame (paper 2, sec. IV)
   int threads = 0;                    // workers over frames; 0: hardware concurrency

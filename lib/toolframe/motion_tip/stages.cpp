@@ -7,6 +7,7 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
+#include <optional>
 
 namespace toolframe::motion_tip {
 namespace {
@@ -584,6 +585,55 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
     if (!near) kept.push_back(c);
   }
   return kept;
+}
+
+std::optional<Eigen::Vector2d> EndAlongAxis(const std::vector<EdgeMotion>& edges,
+                                            const std::vector<double>& weights,
+                                            const Candidate& candidate,
+                                            const Eigen::Vector2d& hand_px, double max_extend_px,
+                                            double min_anisotropy) {
+  const double r = candidate.scale_px;
+  const Eigen::Vector2d p0 = candidate.px;
+  // The axis: across the dominant direction of the nearby moving edges' normals. (The apex's own
+  // direction, centre to apex, is no axis: on a thin cone the operator fires on one side, and
+  // that direction points across the tool.)
+  const double window = std::max(3 * r, 10.0);
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  int n = 0;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    if (weights[i] <= 2.0 || (edges[i].px - p0).norm() > window) continue;
+    scatter += edges[i].normal * edges[i].normal.transpose();
+    ++n;
+  }
+  if (n < 6) return std::nullopt;
+  const double trace = scatter.trace(), det = scatter.determinant();
+  const double disc = std::sqrt(std::max(0.0, 0.25 * trace * trace - det));
+  const double across_eig = 0.5 * trace + disc, along_eig = 0.5 * trace - disc;
+  if (across_eig < min_anisotropy * std::max(along_eig, 1e-9)) return std::nullopt;
+  // The principal direction of a symmetric 2x2 matrix in closed form, turned by 90 degrees.
+  const double angle = 0.5 * std::atan2(2 * scatter(0, 1), scatter(0, 0) - scatter(1, 1));
+  Eigen::Vector2d d(-std::sin(angle), std::cos(angle));
+  if (d.dot(p0 - hand_px) < 0) d = -d;
+  const Eigen::Vector2d across(-d.y(), d.x());
+  const double half_width = std::max(r, 2.0);
+  std::vector<double> along;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    if (weights[i] <= 2.0) continue;
+    const Eigen::Vector2d q = edges[i].px - p0;
+    const double a = q.dot(d);
+    if (a < -3.0 || a > max_extend_px || std::abs(q.dot(across)) > half_width) continue;
+    along.push_back(a);
+  }
+  std::sort(along.begin(), along.end());
+  constexpr double kMaxGapPx = 3.0;
+  double reach = 0.0;
+  for (const double a : along) {
+    if (a <= reach) continue;
+    if (a - reach > kMaxGapPx) break;
+    reach = a;
+  }
+  if (reach <= 0.5) return std::nullopt;
+  return Eigen::Vector2d(p0 + reach * d);
 }
 
 }  // namespace toolframe::motion_tip

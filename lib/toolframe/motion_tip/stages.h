@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "toolframe/motion_tip/detector.h"
@@ -83,5 +84,19 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
                                       const InterestOptions& options, int max_candidates,
                                       const std::function<bool(const Candidate&)>& admit = {});
+
+// Stage 6c (toolframe's): a candidate's point carried along the tool's axis to the last moving edge
+// chained to it. The axis is the local orientation of the moving edges (weight > 2) within
+// max(3 r, 10 px) of the point: the eigenvector of their normals' scatter with the smaller
+// eigenvalue, which must be at least `min_anisotropy` times smaller (otherwise no axis: nothing),
+// signed away from `hand_px` (the hand's origin in the image; the tip is the tool's far end). The
+// chain is the moving edges within max(r, 2 px) of the axis line through the point, from 3 px
+// behind it to `max_extend_px` ahead, with gaps of at most 3 px along the axis. Returns the point
+// moved to the chain's farthest reach, or nothing when the chain does not go beyond it.
+std::optional<Eigen::Vector2d> EndAlongAxis(const std::vector<EdgeMotion>& edges,
+                                            const std::vector<double>& weights,
+                                            const Candidate& candidate,
+                                            const Eigen::Vector2d& hand_px, double max_extend_px,
+                                            double min_anisotropy);
 
 }  // namespace toolframe::motion_tip
