@@ -404,6 +404,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                        "The hand capsule's segment end X,Y,Z in the hand frame, m (0,0,0.04)")
           ->expected(3)
           ->delimiter(',');
+  motion_tip_detect_cmd->add_flag(
+      "--static-either-neighbour,!--static-next-only", mo.motion.static_either_neighbour,
+      "An edge still against the frame before or the next one is static (on); "
+      "--static-next-only: the next one only");
   bool no_static_gate = false;
   motion_tip_detect_cmd->add_flag("--no-static-gate", no_static_gate,
                                   "Search every edge, also those that match at zero motion");

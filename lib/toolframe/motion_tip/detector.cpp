@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -26,8 +27,8 @@ double Ms(Clock::time_point a, Clock::time_point b) {
 }
 
 Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
-                     const dataset::Frame& partner, bool forward, const DetectorOptions& o,
-                     const HandModel& hand) {
+                     const dataset::Frame& partner, bool forward, const dataset::Frame* other,
+                     const DetectorOptions& o, const HandModel& hand) {
   Detection d;
   d.frame_id = frame.id;
   d.grasp = frame.grasp;
@@ -44,8 +45,15 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     d.times.edges = Ms(t, t2);
     t = t2;
     const bool lk = o.motion.method == "lk";
-    std::vector<EdgeMotion> motions = lk ? TrackEdges(ea, eb, o.motion, o.edges.max_edges)
-                                         : MatchEdges(ea, eb, o.motion, o.edges.max_edges);
+    cv::Mat1b other_smoothed;
+    if (other && !lk) {
+      const cv::Mat1b grey = LoadGrey(data, *other);
+      if (grey.size() == a.size()) other_smoothed = Smoothed(grey, o.edges);
+    }
+    std::vector<EdgeMotion> motions =
+        lk ? TrackEdges(ea, eb, o.motion, o.edges.max_edges)
+           : MatchEdges(ea, eb, o.motion, o.edges.max_edges,
+                        other_smoothed.empty() ? nullptr : &other_smoothed);
     // Paired with the frame before: the motion from it to this one, as if forward in time.
     if (!forward)
       for (EdgeMotion& m : motions) m.motion_px = -m.motion_px;
@@ -330,6 +338,10 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
   for (std::size_t i = 0; i < frames.size(); ++i)
     sequences[{frames[i]->sensor, frames[i]->grasp}].push_back(i);
   std::vector<std::pair<std::size_t, bool>> partner(frames.size(), {0, true});
+  // The frame on the other side (the one before, for a frame paired with the next): an edge that
+  // matches at zero displacement in either neighbour is static (occluded in one of them by the
+  // moving tool, not moving itself; docs/motion-tip.md, stage 2).
+  std::vector<const dataset::Frame*> other(frames.size(), nullptr);
   std::vector<bool> alone(frames.size(), false);
   for (const auto& entry : sequences) {
     const std::vector<std::size_t>& s = entry.second;
@@ -338,6 +350,8 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
         alone[s[k]] = true;
       } else if (k + 1 < s.size()) {
         partner[s[k]] = {s[k + 1], true};
+        if (k > 0 && options.motion.static_gate && options.motion.static_either_neighbour)
+          other[s[k]] = frames[s[k - 1]];
       } else {
         partner[s[k]] = {s[k - 1], false};
       }
@@ -356,8 +370,8 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
       d.reason = "the only frame of its sensor and grasp: no motion to measure";
       return;
     }
-    out[i] =
-        DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, options, hand);
+    out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, other[i],
+                        options, hand);
   });
   return out;
 }

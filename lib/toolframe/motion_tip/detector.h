@@ -27,6 +27,10 @@ struct MotionOptions {
   // Block matching: an edge whose block matches at zero displacement within the noise (x 1.5) is
   // static and is not searched; the moving ones get the whole max_edges.
   bool static_gate = true;
+  // With the gate: an edge that matches at zero displacement in the frame on the other side (the
+  // one before) is static too. A background edge next to the moving tool is covered or uncovered
+  // in one neighbour, not both; the tool's own edges move in both.
+  bool static_either_neighbour = true;
   int lk_window_px = 15;
   int lk_levels = 3;
   int patch_radius_px = 3;    // (2r+1)^2 block

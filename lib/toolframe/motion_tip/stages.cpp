@@ -39,13 +39,19 @@ Eigen::Vector2d UnitGradient(const EdgeImage& e, int x, int y) {
 
 }  // namespace
 
+cv::Mat1b Smoothed(const cv::Mat1b& grey, const EdgeOptions& options) {
+  cv::Mat1b out;
+  if (options.blur_sigma_px > 0) {
+    cv::GaussianBlur(grey, out, cv::Size(0, 0), options.blur_sigma_px);
+  } else {
+    out = grey.clone();
+  }
+  return out;
+}
+
 EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options) {
   EdgeImage e;
-  if (options.blur_sigma_px > 0) {
-    cv::GaussianBlur(grey, e.smoothed, cv::Size(0, 0), options.blur_sigma_px);
-  } else {
-    e.smoothed = grey.clone();
-  }
+  e.smoothed = Smoothed(grey, options);
   cv::Sobel(e.smoothed, e.dx, CV_16S, 1, 0, 3);
   cv::Sobel(e.smoothed, e.dy, CV_16S, 0, 1, 3);
   cv::Canny(e.dx, e.dy, e.edges, options.canny_low, options.canny_high, true);
@@ -53,7 +59,8 @@ EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options) {
 }
 
 std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
-                                   const MotionOptions& options, int max_edges) {
+                                   const MotionOptions& options, int max_edges,
+                                   const cv::Mat1b* other_smoothed) {
   const int w = a.edges.cols, h = a.edges.rows;
   const int r = options.patch_radius_px, big_r = options.search_radius_px;
   std::vector<EdgeMotion> out;
@@ -108,8 +115,11 @@ std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
   std::vector<cv::Point> moving, still;
   if (options.static_gate) {
     for (const cv::Point& p : points) {
-      const bool is_still = BlockSsd(a.smoothed, p.x, p.y, b.smoothed, p.x, p.y, r,
-                                     expected_static) <= expected_static;
+      const bool is_still =
+          BlockSsd(a.smoothed, p.x, p.y, b.smoothed, p.x, p.y, r, expected_static) <=
+              expected_static ||
+          (other_smoothed && BlockSsd(a.smoothed, p.x, p.y, *other_smoothed, p.x, p.y, r,
+                                      expected_static) <= expected_static);
       (is_still ? still : moving).push_back(p);
     }
   } else {

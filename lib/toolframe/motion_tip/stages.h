@@ -23,6 +23,8 @@ struct EdgeImage {
   cv::Mat1s dx, dy;
 };
 EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options);
+// The grey image smoothed as PrepareEdges smooths it (the Gaussian of blur_sigma_px).
+cv::Mat1b Smoothed(const cv::Mat1b& grey, const EdgeOptions& options);
 
 // One edge pixel of the first frame and its motion to the second.
 struct EdgeMotion {
@@ -44,7 +46,8 @@ struct EdgeMotion {
 // flickers between frames is matched where it was, not to the next similar edge.
 // Edge pixels closer than the block's radius to the border, or without a candidate, are skipped.
 std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
-                                   const MotionOptions& options, int max_edges);
+                                   const MotionOptions& options, int max_edges,
+                                   const cv::Mat1b* other_smoothed = nullptr);
 
 // Pyramidal Lucas-Kanade (cv::calcOpticalFlowPyrLK) at the same evenly thinned edge pixels; the
 // covariance 2 noise^2 G^-1 from the structure tensor G of the window (the aperture problem), plus
