@@ -1,5 +1,7 @@
 // The motion-tip detector's per-frame cost on the embedded demo sequence (640x480), one thread,
-// with the per-stage split as counters: `toolframe_motion_tip_bench` (scripts/bench.sh).
+// with the per-stage split as counters (the frame before's smoothing counts as motion;
+// its decoding, 2-3 ms per frame for JPEG in the toolframe binary, is not measured here):
+// `toolframe_motion_tip_bench` (scripts/bench.sh).
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -32,16 +34,24 @@ void BM_MotionTipFrame(benchmark::State& state) {
     return std::chrono::duration<double, std::milli>(b - a).count();
   };
   for (auto _ : state) {
-    const cv::Mat1b& a = frames[k % 7];
-    const cv::Mat1b& b = frames[k % 7 + 1];
+    // Frames 1..7 paired with the next, with the one before for the static gate (DetectAll's
+    // pairing of a frame inside its sequence).
+    const cv::Mat1b& before = frames[k % 6];
+    const cv::Mat1b& a = frames[k % 6 + 1];
+    const cv::Mat1b& b = frames[k % 6 + 2];
     ++k;
     const auto t0 = Clock::now();
     const motion_tip::EdgeImage ea = motion_tip::PrepareEdges(a, o.edges);
     const motion_tip::EdgeImage eb = motion_tip::PrepareEdges(b, o.edges);
     const auto t1 = Clock::now();
+    // The frame before is smoothed inside the motion stage, as DetectPair does.
+    const cv::Mat1b other = o.motion.method == "block" && o.motion.static_either_neighbour
+                                ? motion_tip::Smoothed(before, o.edges)
+                                : cv::Mat1b();
     std::vector<motion_tip::EdgeMotion> m =
         o.motion.method == "lk" ? motion_tip::TrackEdges(ea, eb, o.motion, o.edges.max_edges)
-                                : motion_tip::MatchEdges(ea, eb, o.motion, o.edges.max_edges);
+                                : motion_tip::MatchEdges(ea, eb, o.motion, o.edges.max_edges,
+                                                         other.empty() ? nullptr : &other);
     const auto t2 = Clock::now();
     const motion_tip::GlobalMotion g = motion_tip::FitGlobalMotion(m, o.motion);
     if (o.motion.method == "block") motion_tip::RecheckAgainstModel(ea, eb, g, o.motion, &m);

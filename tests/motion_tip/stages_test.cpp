@@ -51,6 +51,39 @@ TEST(MotionTipStages, BlockMatchingFindsTheBarsMotionAndTheStaticBackground) {
   }
 }
 
+TEST(MotionTipStages, AnEdgeStillAgainstTheFrameBeforeIsStatic) {
+  // A static background step (dark left of x = 150, bright right) that a bar moving in from the
+  // left covers in the next frame (x 140..159): against the next frame the step's block no longer
+  // matches at zero, and it is matched to one of the bar's edges; against the frame before (the
+  // same background, the bar elsewhere) it matches at zero, so with that frame it is static. A
+  // static edge keeps only the near-zero displacements where the next frame still has its
+  // gradient, and the bar has covered it: it drops out rather than carrying a false motion.
+  cv::Mat1b before(200, 300, uchar(70)), a(200, 300, uchar(70)), next(200, 300, uchar(70));
+  for (cv::Mat1b* m : {&before, &a, &next}) (*m)(cv::Rect(150, 0, 150, 200)).setTo(180);
+  before(cv::Rect(100, 40, 20, 120)).setTo(240);  // the bar moves 20 px per frame
+  a(cv::Rect(120, 40, 20, 120)).setTo(240);
+  next(cv::Rect(140, 40, 20, 120)).setTo(240);
+  const EdgeImage ea = PrepareEdges(a, EdgeOptions{}), en = PrepareEdges(next, EdgeOptions{});
+  const cv::Mat1b smoothed_before = Smoothed(before, EdgeOptions{});
+  // The step's edge pixels on the rows the bar covers in the next frame that carry a motion of
+  // more than 1 px (the near-zero candidates are within 1 px).
+  auto moving_step = [&](const cv::Mat1b* other) {
+    int n = 0;
+    for (const EdgeMotion& e : MatchEdges(ea, en, MotionOptions{}, 100000, other))
+      n += std::abs(e.px.x() - 150) <= 1 && e.px.y() > 60 && e.px.y() < 140 &&
+           e.motion_px.norm() > 1.0;
+    return n;
+  };
+  EXPECT_GT(moving_step(nullptr), 40);  // most of the 79 rows' step pixels
+  EXPECT_EQ(moving_step(&smoothed_before), 0);
+  // The bar's own edges move against both frames and are still matched (its right edge at x 139,
+  // 20 px to the right in the next frame).
+  int bar = 0;
+  for (const EdgeMotion& e : MatchEdges(ea, en, MotionOptions{}, 100000, &smoothed_before))
+    bar += std::abs(e.px.x() - 139.5) <= 1 && std::abs(e.motion_px.x() - 20) <= 1;
+  EXPECT_GT(bar, 40);
+}
+
 TEST(MotionTipStages, CovarianceIsElongatedAlongAStraightEdge) {
   cv::Mat1b a(120, 120, uchar(60)), b(120, 120, uchar(60));
   a(cv::Rect(60, 0, 60, 120)).setTo(200);  // one vertical edge, no texture along it
