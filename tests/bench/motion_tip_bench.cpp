@@ -27,6 +27,7 @@ void BM_MotionTipFrame(benchmark::State& state) {
     frames.push_back(dataset::LoadImage(data, data.frame(i), "image", cv::IMREAD_GRAYSCALE));
   motion_tip::DetectorOptions o;
   o.motion.method = state.range(0) == 0 ? "block" : "lk";
+  o.motion.static_either_neighbour = state.range(1) != 0;  // before:0 measures the gate without it
   double edges = 0, motion = 0, affine = 0, interest = 0;
   std::size_t k = 0;
   using Clock = std::chrono::steady_clock;
@@ -72,7 +73,12 @@ void BM_MotionTipFrame(benchmark::State& state) {
   state.counters["affine_weights_ms"] = affine / n;
   state.counters["interest_ms"] = interest / n;
 }
-BENCHMARK(BM_MotionTipFrame)->Arg(0)->Arg(1)->ArgName("lk")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MotionTipFrame)
+    ->Args({0, 1})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->ArgNames({"lk", "before"})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
