@@ -1,6 +1,6 @@
 // The motion-tip detector's per-frame cost on the embedded demo sequence (640x480), one thread,
-// with the per-stage split as counters (the frame before's smoothing counts as motion;
-// its decoding, 2-3 ms per frame for JPEG in the toolframe binary, is not measured here):
+// with the per-stage split as counters. Images are decoded before timing (the toolframe binary
+// decodes each once per run, 2-3 ms for a 640x480 JPEG); edges are found once per frame.:
 // `toolframe_motion_tip_bench` (scripts/bench.sh).
 #include <benchmark/benchmark.h>
 
@@ -30,25 +30,37 @@ void BM_MotionTipFrame(benchmark::State& state) {
   o.motion.static_either_neighbour = state.range(1) != 0;  // before:0 measures the gate without it
   double edges = 0, motion = 0, affine = 0, interest = 0;
   std::size_t k = 0;
+  motion_tip::EdgeImage previous, last;  // the frame before's and this frame's, kept
+  int last_index = -1;
   using Clock = std::chrono::steady_clock;
   auto ms = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
   };
   for (auto _ : state) {
-    // Frames 1..7 paired with the next, with the one before for the static gate (DetectAll's
+    // Frames 1..6 paired with the next, with the one before for the static gate (DetectAll's
     // pairing of a frame inside its sequence).
     const cv::Mat1b& before = frames[k % 6];
     const cv::Mat1b& a = frames[k % 6 + 1];
     const cv::Mat1b& b = frames[k % 6 + 2];
     ++k;
     const auto t0 = Clock::now();
-    const motion_tip::EdgeImage ea = motion_tip::PrepareEdges(a, o.edges);
+    // As DetectAll does, each frame's edges are found once: this frame's were the previous
+    // iteration's partner's (except where the cycle wraps round), and the frame before's smoothed
+    // image is the one found with its edges.
+    const int ia = static_cast<int>((k - 1) % 6) + 1;
+    if (last_index != ia) {
+      previous = motion_tip::PrepareEdges(before, o.edges);
+      last = motion_tip::PrepareEdges(a, o.edges);
+    }
+    const motion_tip::EdgeImage ea = last;
     const motion_tip::EdgeImage eb = motion_tip::PrepareEdges(b, o.edges);
     const auto t1 = Clock::now();
-    // The frame before is smoothed inside the motion stage, as DetectPair does.
     const cv::Mat1b other = o.motion.method == "block" && o.motion.static_either_neighbour
-                                ? motion_tip::Smoothed(before, o.edges)
+                                ? previous.smoothed
                                 : cv::Mat1b();
+    previous = ea;
+    last = eb;
+    last_index = ia + 1;
     std::vector<motion_tip::EdgeMotion> m =
         o.motion.method == "lk" ? motion_tip::TrackEdges(ea, eb, o.motion, o.edges.max_edges)
                                 : motion_tip::MatchEdges(ea, eb, o.motion, o.edges.max_edges,

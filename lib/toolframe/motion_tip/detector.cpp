@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -26,9 +29,69 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
+// Each frame's grey image and edges, made by the first detection that needs them and shared with
+// the others: a frame inside a sequence serves its own detection, the frame before's (as its
+// partner) and the next one's (as the frame before), so each image is decoded and its edges found
+// once per run. A slot is freed after its last use; a loading error is kept and rethrown to each
+// detection that uses the frame.
+class FrameImages {
+ public:
+  struct Images {
+    cv::Mat1b grey;
+    EdgeImage edges;
+  };
+  FrameImages(const dataset::Dataset& data, const std::vector<const dataset::Frame*>& frames,
+              const EdgeOptions& options, const std::vector<int>& uses)
+      : data_(data), frames_(frames), options_(options), slots_(frames.size()) {
+    for (std::size_t i = 0; i < frames.size(); ++i) slots_[i].uses = uses[i];
+  }
+  // The frame's images. The time spent making them, if this call made them, is added to
+  // `load_ms` (decoding) and `edges_ms` (smoothing, gradients, Canny).
+  std::shared_ptr<const Images> Get(std::size_t i, double* load_ms, double* edges_ms) {
+    Slot& s = slots_[i];
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    if (!s.images && !s.error) {
+      try {
+        const Clock::time_point t0 = Clock::now();
+        auto images = std::make_shared<Images>();
+        images->grey = LoadGrey(data_, *frames_[i]);
+        const Clock::time_point t1 = Clock::now();
+        images->edges = PrepareEdges(images->grey, options_);
+        *load_ms += Ms(t0, t1);
+        *edges_ms += Ms(t1, Clock::now());
+        s.images = std::move(images);
+      } catch (...) {
+        s.error = std::current_exception();
+      }
+    }
+    if (s.error) std::rethrow_exception(s.error);
+    return s.images;
+  }
+  // One use of the frame is over (whether or not it got the images).
+  void Release(std::size_t i) {
+    Slot& s = slots_[i];
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    if (--s.uses <= 0) s.images.reset();
+  }
+
+ private:
+  struct Slot {
+    std::mutex mutex;
+    std::shared_ptr<const Images> images;
+    std::exception_ptr error;
+    int uses = 0;
+  };
+  const dataset::Dataset& data_;
+  const std::vector<const dataset::Frame*>& frames_;
+  const EdgeOptions options_;
+  std::vector<Slot> slots_;
+};
+
 Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
-                     const dataset::Frame& partner, bool forward, const dataset::Frame* other,
-                     const DetectorOptions& o, const HandModel& hand) {
+                     const dataset::Frame& partner, bool forward,
+                     const std::function<std::shared_ptr<const FrameImages::Images>(
+                         int which, double* load_ms, double* edges_ms)>& images,
+                     bool has_other, const DetectorOptions& o, const HandModel& hand) {
   Detection d;
   d.frame_id = frame.id;
   d.grasp = frame.grasp;
@@ -37,23 +100,24 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
   d.paired_with = partner.id;
   const Clock::time_point start = Clock::now();
   try {
-    const cv::Mat1b a = LoadGrey(data, frame), b = LoadGrey(data, partner);
-    Clock::time_point t = Clock::now();
-    d.times.load = Ms(start, t);
-    const EdgeImage ea = PrepareEdges(a, o.edges), eb = PrepareEdges(b, o.edges);
-    Clock::time_point t2 = Clock::now();
-    d.times.edges = Ms(t, t2);
-    t = t2;
+    // The images of this frame (0), its partner (1) and the frame before (2), each made once per
+    // run: `load` and `edges` time what this detection made first.
     const bool lk = o.motion.method == "lk";
-    cv::Mat1b other_smoothed;
-    if (other && !lk) {
-      const cv::Mat1b grey = LoadGrey(data, *other);
-      if (grey.size() == a.size()) other_smoothed = Smoothed(grey, o.edges);
-    }
+    const std::shared_ptr<const FrameImages::Images> self =
+        images(0, &d.times.load, &d.times.edges);
+    const std::shared_ptr<const FrameImages::Images> next =
+        images(1, &d.times.load, &d.times.edges);
+    const std::shared_ptr<const FrameImages::Images> before =
+        has_other && !lk ? images(2, &d.times.load, &d.times.edges) : nullptr;
+    const cv::Mat1b& a = self->grey;
+    const EdgeImage &ea = self->edges, &eb = next->edges;
+    const cv::Mat1b* other_smoothed =
+        before && before->edges.smoothed.size() == a.size() ? &before->edges.smoothed : nullptr;
+    Clock::time_point t = Clock::now();
+    Clock::time_point t2 = t;
     std::vector<EdgeMotion> motions =
         lk ? TrackEdges(ea, eb, o.motion, o.edges.max_edges)
-           : MatchEdges(ea, eb, o.motion, o.edges.max_edges,
-                        other_smoothed.empty() ? nullptr : &other_smoothed);
+           : MatchEdges(ea, eb, o.motion, o.edges.max_edges, other_smoothed);
     // Paired with the frame before: the motion from it to this one, as if forward in time.
     if (!forward)
       for (EdgeMotion& m : motions) m.motion_px = -m.motion_px;
@@ -341,7 +405,7 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
   // The frame on the other side (the one before, for a frame paired with the next): an edge that
   // matches at zero displacement in either neighbour is static (occluded in one of them by the
   // moving tool, not moving itself; docs/motion-tip.md, stage 2).
-  std::vector<const dataset::Frame*> other(frames.size(), nullptr);
+  std::vector<std::optional<std::size_t>> other(frames.size());
   std::vector<bool> alone(frames.size(), false);
   for (const auto& entry : sequences) {
     const std::vector<std::size_t>& s = entry.second;
@@ -351,13 +415,23 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
       } else if (k + 1 < s.size()) {
         partner[s[k]] = {s[k + 1], true};
         if (k > 0 && options.motion.static_gate && options.motion.static_either_neighbour)
-          other[s[k]] = frames[s[k - 1]];
+          other[s[k]] = s[k - 1];
       } else {
         partner[s[k]] = {s[k - 1], false};
       }
     }
   }
   const HandModel hand = HandModelFor(data.manifest(), options);
+  // Uses of each frame's images: its own detection, and each detection that pairs with it or
+  // takes it as the frame before (a frame alone has no detection that uses it).
+  std::vector<int> uses(frames.size(), 0);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (alone[i]) continue;
+    ++uses[i];
+    ++uses[partner[i].first];
+    if (other[i]) ++uses[*other[i]];
+  }
+  FrameImages cache(data, frames, options.edges, uses);
   std::vector<Detection> out(frames.size());
   ParallelFor(frames.size(), options.threads, [&](std::size_t i) {
     if (alone[i]) {
@@ -370,8 +444,13 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
       d.reason = "the only frame of its sensor and grasp: no motion to measure";
       return;
     }
-    out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, other[i],
-                        options, hand);
+    const std::size_t used[3] = {i, partner[i].first, other[i] ? *other[i] : i};
+    const auto images = [&](int which, double* load_ms, double* edges_ms) {
+      return cache.Get(used[which], load_ms, edges_ms);
+    };
+    out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, images,
+                        other[i].has_value(), options, hand);
+    for (int k = 0; k < (other[i] ? 3 : 2); ++k) cache.Release(used[k]);
   });
   return out;
 }
