@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -137,6 +138,71 @@ TEST(EstimateTip, ThirtyPercentFalseDetections) {
   // The false detections drag least squares by centimetres: at least 5 x the mixture's error.
   EXPECT_GT(Error(least_squares, scene), 5.0 * Error(mixture, scene));
   EXPECT_GT(Error(least_squares, scene), 1e-2);
+}
+
+TEST(EstimateDistalTip, TheFartherOfTwoConsistentPointsIsTheTip) {
+  // The same 60 views (same seed) of the tip (0.15 m from the hand) and of a chuck on the way to
+  // it (0.09 m): a third of the detections on the tip, two thirds recurring on the chuck, 1 px
+  // noise. The paper's estimate takes the majority, the chuck; the distal estimate finds that the
+  // detections it calls false agree on a point farther from the hand, and takes that.
+  SceneSpec spec;
+  spec.noise_px = 1.0;
+  spec.seed = 11;
+  const Scene tip = MakeScene(spec);
+  SceneSpec chuck_spec = spec;
+  chuck_spec.tip_in_hand_m = 0.6 * spec.tip_in_hand_m;
+  const Scene chuck = MakeScene(chuck_spec);
+  ASSERT_TRUE(tip.all_visible && chuck.all_visible);
+  // View i shows the tip when on_tip(i), else the chuck.
+  auto mixed = [&](const std::function<bool(std::size_t)>& on_tip) {
+    std::vector<Observation> obs;
+    for (std::size_t i = 0; i < tip.observations.size(); ++i)
+      obs.push_back(on_tip(i) ? tip.observations[i] : chuck.observations[i]);
+    return obs;
+  };
+  // 2 mm: some 20 detections of 1 px noise at 0.45 m put the point within a millimetre or so
+  // (the Cramer-Rao bound of 60 views at 2 px is below 1 mm); the two points are 60 mm apart.
+  const std::vector<Observation> third_on_tip = mixed([](std::size_t i) { return i % 3 == 0; });
+  const Estimate paper = EstimateTip(tip.camera, third_on_tip, EstimateOptions{});
+  ASSERT_TRUE(paper.usable) << paper.reason;
+  EXPECT_LT((paper.tip_in_hand_m - chuck.tip_in_hand_m).norm(), 2e-3);
+  Estimate other;
+  const Estimate distal =
+      EstimateDistalTip(tip.camera, third_on_tip, EstimateOptions{}, DistalOptions{}, &other);
+  ASSERT_TRUE(distal.usable) << distal.reason;
+  EXPECT_LT((distal.tip_in_hand_m - tip.tip_in_hand_m).norm(), 2e-3);
+  ASSERT_TRUE(other.usable);
+  EXPECT_LT((other.tip_in_hand_m - chuck.tip_in_hand_m).norm(), 2e-3);
+  ASSERT_EQ(distal.inlier_probability.size(), third_on_tip.size());
+  for (std::size_t i = 0; i < third_on_tip.size(); ++i)  // the tip's detections are its inliers
+    EXPECT_EQ(distal.inlier_probability[i] > 0.5, i % 3 == 0) << i;
+  // Two thirds on the tip, a third on the chuck: the majority is already the farther point, and
+  // the chuck's detections agree on a nearer one, so the paper's estimate stands.
+  const std::vector<Observation> two_thirds_on_tip =
+      mixed([](std::size_t i) { return i % 3 != 0; });
+  const Estimate majority = EstimateTip(tip.camera, two_thirds_on_tip, EstimateOptions{});
+  const Estimate kept =
+      EstimateDistalTip(tip.camera, two_thirds_on_tip, EstimateOptions{}, DistalOptions{}, &other);
+  ASSERT_TRUE(majority.usable && kept.usable);
+  EXPECT_EQ(kept.tip_in_hand_m, majority.tip_in_hand_m);
+  EXPECT_LT((kept.tip_in_hand_m - tip.tip_in_hand_m).norm(), 2e-3);
+  ASSERT_TRUE(other.usable);
+  EXPECT_LT((other.tip_in_hand_m - chuck.tip_in_hand_m).norm(), 2e-3);
+}
+
+TEST(EstimateDistalTip, RandomFalseDetectionsChangeNothing) {
+  // 30 % false detections uniform over the image agree on no point: the estimate is the paper's.
+  SceneSpec spec;
+  spec.outlier_fraction = 0.3;
+  spec.seed = 5;
+  const Scene scene = MakeScene(spec);
+  const Estimate paper = EstimateTip(scene.camera, scene.observations, EstimateOptions{});
+  Estimate other;
+  const Estimate distal = EstimateDistalTip(scene.camera, scene.observations, EstimateOptions{},
+                                            DistalOptions{}, &other);
+  ASSERT_TRUE(paper.usable && distal.usable);
+  EXPECT_EQ(distal.tip_in_hand_m, paper.tip_in_hand_m);
+  EXPECT_FALSE(other.usable);
 }
 
 TEST(EstimateTip, CeresAndNelderMeadReachTheSameOptimum) {

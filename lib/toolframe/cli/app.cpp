@@ -440,6 +440,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Estimate from this detections.jsonl instead of detecting");
   motion_tip_detect_cmd->add_flag("--em-sigma-f", motion_tip_options.em_sigma_f,
                                   "Estimate sigma_f by EM too (default: the half diagonal)");
+  motion_tip_detect_cmd->add_flag(
+      "--distal-cluster,!--no-distal-cluster", motion_tip_options.distal_cluster,
+      "When the detections called false agree on a point farther from the hand, that is the tip "
+      "(on)");
   motion_tip_detect_cmd->add_flag("--track", motion_tip_options.track,
                                   "Model each usable grasp's tip and track it: OUT/tracks.jsonl");
   motion_tip_detect_cmd->add_flag("--nelder-mead", motion_tip_options.nelder_mead,

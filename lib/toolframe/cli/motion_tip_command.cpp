@@ -53,6 +53,7 @@ nlohmann::json Config(const MotionTipCommandOptions& o) {
                     : o.em_sigma_f ? nlohmann::json("em")
                                    : nlohmann::json("half diagonal");
   j["mixing"] = o.mixing ? nlohmann::json(*o.mixing) : nlohmann::json("em");
+  j["distal_cluster"] = o.distal_cluster;
   return j;
 }
 
@@ -196,11 +197,13 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
       }
       obs.push_back({d->candidates.front().px, f.camera_from_hand});
     }
-    tip_estimation::Estimate e;
+    tip_estimation::Estimate e, other;
     if (!camera_problem.empty()) {
       e.reason = camera_problem;
     } else {
-      e = tip_estimation::EstimateTip(*cam, obs, eo);
+      e = options.distal_cluster ? tip_estimation::EstimateDistalTip(
+                                       *cam, obs, eo, tip_estimation::DistalOptions{}, &other)
+                                 : tip_estimation::EstimateTip(*cam, obs, eo);
     }
     tool::ToolFrame frame = e.usable
                                 ? TipFrame(name, data->manifest().hand_frame, e)
@@ -227,6 +230,13 @@ int RunMotionTip(const MotionTipCommandOptions& options, std::ostream& out, std:
                              {"frames_failed", failed},
                              {"axis", "from the hand's origin toward the tip (not measured)"},
                              {"roll", "not observable: x is the hand's x made orthogonal to z"}};
+      if (other.usable) {
+        // The other consistent point EstimateDistalTip found: the first estimate when the farther
+        // point won, or the point the detections called false agree on when it was not farther.
+        const Eigen::Vector3d p = other.tip_in_hand_m * 1000.0;
+        frame.quality.extra["other_point_in_hand_mm"] = {p.x(), p.y(), p.z()};
+        frame.quality.extra["other_point_views"] = other.inliers;
+      }
       const Eigen::Vector3d t = e.tip_in_hand_m * 1000.0;
       g["tip_in_hand_mm"] = {t.x(), t.y(), t.z()};
       g["sigma_mm"] = {std::sqrt(e.covariance_m2(0, 0)) * 1000,

@@ -26,6 +26,9 @@ struct MotionTipCommandOptions {
   int min_observations = 6;
   bool nelder_mead = false;  // the reference solver instead of Ceres
   bool em_sigma_f = false;   // estimate sigma_f by EM too (tip_estimation::EstimateOptions)
+  // The farther of two consistent points when the detections the estimate calls false agree on
+  // one farther from the hand (tip_estimation::EstimateDistalTip); false: the paper's estimate.
+  bool distal_cluster = true;
   // Non-empty: estimate from these detections (a detections.jsonl of this dataset) instead of
   // detecting again; --out then gets tool.json only.
   std::string detections_file;

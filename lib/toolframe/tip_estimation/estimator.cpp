@@ -828,4 +828,37 @@ Estimate EstimateTip(const camera::PinholeCamera& camera,
   return out;
 }
 
+Estimate EstimateDistalTip(const camera::PinholeCamera& camera,
+                           const std::vector<Observation>& observations,
+                           const EstimateOptions& options, const DistalOptions& distal,
+                           Estimate* other) {
+  Estimate first = EstimateTip(camera, observations, options);
+  if (other) *other = Estimate{};
+  if (!first.usable) return first;
+  std::vector<Observation> rest;
+  std::vector<std::size_t> index;
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    if (first.inlier_probability[i] < 0.5) {
+      rest.push_back(observations[i]);
+      index.push_back(i);
+    }
+  }
+  const double n = static_cast<double>(observations.size());
+  if (static_cast<int>(rest.size()) < options.min_observations ||
+      static_cast<double>(rest.size()) < distal.min_share * n)
+    return first;
+  Estimate second = EstimateTip(camera, rest, options);
+  if (!second.usable ||
+      second.tip_in_hand_m.norm() <= first.tip_in_hand_m.norm() + distal.min_farther_m) {
+    if (other) *other = second;
+    return first;
+  }
+  // The farther point: its responsibilities over all observations.
+  std::vector<double> p(observations.size(), 0.0);
+  for (std::size_t k = 0; k < index.size(); ++k) p[index[k]] = second.inlier_probability[k];
+  second.inlier_probability = std::move(p);
+  if (other) *other = first;
+  return second;
+}
+
 }  // namespace toolframe::tip_estimation

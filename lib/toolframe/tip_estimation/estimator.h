@@ -97,6 +97,23 @@ Estimate EstimateTip(const camera::PinholeCamera& camera,
                      const std::vector<Observation>& observations,
                      const EstimateOptions& options = {});
 
+// Paper 2's tip is the tool's point farthest from the hand. After EstimateTip, the detections it
+// calls false (inlier probability < 0.5) are estimated on their own when they are at least
+// `min_share` of all and at least min_observations. When they agree on a point (a usable
+// estimate) farther from the hand's origin by more than `min_farther_m`, that point is the tip:
+// the first was a feature that moves with the hand, nearer to it (a drill's chuck, on which the
+// detector recurs). The returned estimate's inlier_probability covers all observations (0 for
+// those of the other point); `other`, if given, receives the estimate not chosen (usable = false
+// when there was none).
+struct DistalOptions {
+  double min_share = 0.2;
+  double min_farther_m = 0.01;
+};
+Estimate EstimateDistalTip(const camera::PinholeCamera& camera,
+                           const std::vector<Observation>& observations,
+                           const EstimateOptions& options, const DistalOptions& distal,
+                           Estimate* other = nullptr);
+
 // The negative of eq. (2)'s objective at `tip_in_hand_m` with fixed mixture parameters (for tests
 // and the comparison against SciPy's Nelder-Mead).
 double NegativeLogPosterior(const camera::PinholeCamera& camera,
