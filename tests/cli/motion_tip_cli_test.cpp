@@ -98,6 +98,14 @@ TEST(MotionTipCli, BadOptionsExitTwo) {
   EXPECT_THAT(r.err, HasSubstr("--scales"));
   r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--mixing", "1.5"});
   EXPECT_EQ(r.code, kExitBadInput);
+  r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--axis-extend-px", "-1"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--axis-extend-px"));
+  r = RunArgs(
+      {"motion-tip", "--dataset", kDemo.string(), "--out", out, "--axis-min-anisotropy", "0.5"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--axis-min-anisotropy"));
+  EXPECT_FALSE(fs::exists(fs::path(out) / "tool.json"));
   r = RunArgs({"motion-tip", "--dataset", (tmp.path() / "none").string(), "--out", out});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("none"));
