@@ -213,16 +213,29 @@ TEST(MotionTipStages, ARefusedCandidateSuppressesNothing) {
   EXPECT_TRUE(near_weak(admitted[0])) << admitted[0].centre_px.transpose();
 }
 
+void AddEdge(std::vector<EdgeMotion>* edges, std::vector<double>* w, const Eigen::Vector2d& px,
+             const Eigen::Vector2d& normal, double weight) {
+  EdgeMotion e;
+  e.px = px;
+  e.normal = normal.normalized();
+  edges->push_back(e);
+  w->push_back(weight);
+}
+
+Candidate CandidateAt(const Eigen::Vector2d& centre, const Eigen::Vector2d& apex, double scale) {
+  Candidate c;
+  c.centre_px = centre;
+  c.px = apex;
+  c.scale_px = scale;
+  return c;
+}
+
 // Moving edge pixels (weight 20) of a pencil seen from the side along +x: a body of half-width 4 px
 // from x = 100 to 160, then a cone narrowing to its point at (190, 150), whose last 4 px give no
 // edge (a pale point, as Canny sees it). Normals point outward.
 void AddPencil(std::vector<EdgeMotion>* edges, std::vector<double>* w) {
   auto add = [&](double x, double y, const Eigen::Vector2d& n) {
-    EdgeMotion e;
-    e.px = Eigen::Vector2d(x, y);
-    e.normal = n.normalized();
-    edges->push_back(e);
-    w->push_back(20.0);
+    AddEdge(edges, w, Eigen::Vector2d(x, y), n, 20.0);
   };
   for (int x = 100; x < 160; ++x) {
     add(x, 146, {0, -1});
@@ -241,10 +254,7 @@ TEST(MotionTipStages, EndAlongAxisCarriesAConesSidePointToItsLastEdge) {
   AddPencil(&edges, &w);
   // The operator's candidate on the cone's upper side, 14 px short of the point, its apex pointing
   // across the pencil (as seen on the pencil sequences): scale 3 px.
-  Candidate c;
-  c.centre_px = Eigen::Vector2d(176, 151);
-  c.px = Eigen::Vector2d(176, 148);
-  c.scale_px = 3.0;
+  const Candidate c = CandidateAt({176, 151}, {176, 148}, 3.0);
   const Eigen::Vector2d hand(0, 150);
   const std::optional<Eigen::Vector2d> p = EndAlongAxis(edges, w, c, hand, 15.0, 3.0);
   ASSERT_TRUE(p.has_value());
@@ -270,33 +280,19 @@ TEST(MotionTipStages, EndAlongAxisLeavesRoundEndsAndGapsAlone) {
   std::vector<double> w;
   for (int k = 0; k < 50; ++k) {
     const double t = 2 * M_PI * k / 50.0;
-    EdgeMotion e;
-    e.px = Eigen::Vector2d(200 + 8 * std::cos(t), 150 + 8 * std::sin(t));
-    e.normal = Eigen::Vector2d(std::cos(t), std::sin(t));
-    ring.push_back(e);
-    w.push_back(20.0);
+    AddEdge(&ring, &w, {200 + 8 * std::cos(t), 150 + 8 * std::sin(t)}, {std::cos(t), std::sin(t)},
+            20.0);
   }
-  Candidate c;
-  c.centre_px = Eigen::Vector2d(200, 150);
-  c.px = Eigen::Vector2d(206, 150);
-  c.scale_px = 8.0;
-  EXPECT_FALSE(EndAlongAxis(ring, w, c, Eigen::Vector2d(0, 150), 15.0, 3.0).has_value());
-  // A bar's end at x = 186 with a moving clutter edge 5 px beyond it on the axis: the 5 px gap is
-  // more than the chain's 3 px, so the point stops at the end.
+  EXPECT_FALSE(EndAlongAxis(ring, w, CandidateAt({200, 150}, {206, 150}, 8.0), {0, 150}, 15.0, 3.0)
+                   .has_value());
+  // The pencil's point at x = 186 with a moving clutter edge on the axis from x = 191 (a
+  // horizontal line, 5 px beyond): the 5 px gap is more than the chain's 3 px, so the point stops
+  // at the pencil's last edge.
   std::vector<EdgeMotion> edges;
   std::vector<double> wb;
   AddPencil(&edges, &wb);
-  for (int y = 140; y <= 160; ++y) {
-    EdgeMotion e;
-    e.px = Eigen::Vector2d(191, y);
-    e.normal = Eigen::Vector2d(0, 1);
-    edges.push_back(e);
-    wb.push_back(20.0);
-  }
-  Candidate t;
-  t.centre_px = Eigen::Vector2d(183, 150);
-  t.px = Eigen::Vector2d(184, 150);
-  t.scale_px = 3.0;
+  for (int x = 191; x <= 200; ++x) AddEdge(&edges, &wb, {x, 150}, {0, 1}, 20.0);
+  const Candidate t = CandidateAt({183, 150}, {184, 150}, 3.0);
   const std::optional<Eigen::Vector2d> p =
       EndAlongAxis(edges, wb, t, Eigen::Vector2d(0, 150), 15.0, 1.0);
   ASSERT_TRUE(p.has_value());
