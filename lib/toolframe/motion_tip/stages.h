@@ -45,6 +45,9 @@ struct EdgeMotion {
 // The displacements within 1 px of zero are candidates too, edge or not: a faint texture edge that
 // flickers between frames is matched where it was, not to the next similar edge.
 // Edge pixels closer than the block's radius to the border, or without a candidate, are skipped.
+// With the static gate (options.static_gate), an edge whose block matches at zero displacement in
+// the second frame, or in `other_smoothed` (the smoothed frame on the other side, if given), is
+// static: it keeps only the near-zero candidates and is not searched.
 std::vector<EdgeMotion> MatchEdges(const EdgeImage& a, const EdgeImage& b,
                                    const MotionOptions& options, int max_edges,
                                    const cv::Mat1b* other_smoothed = nullptr);
