@@ -274,6 +274,44 @@ TEST(MotionTipStages, EndAlongAxisCarriesAConesSidePointToItsLastEdge) {
   EXPECT_LT(back->x(), c.px.x());
 }
 
+TEST(MotionTipStages, EndAlongAxisFollowsAMovingRidgeBeyondTheLastEdge) {
+  // The pencil of AddPencil drawn bright (160) on grey (100): its cone a line 1 px wide near the
+  // point at (190, 150), and its edges listed only up to x = 186 (the faint last pixels). In the
+  // next frame the pencil has moved 6 px down; in a still copy it has not.
+  cv::Mat1b grey(300, 300, uchar(100)), moved(300, 300, uchar(100));
+  for (int x = 100; x <= 190; ++x) {
+    const double half = x < 160 ? 4.0 : std::max(0.5, 4.0 * (190 - x) / 30.0);
+    for (int y = 140; y <= 160; ++y) {
+      if (std::abs(y - 150) <= half) grey(y, x) = 160;
+      if (std::abs(y - 156) <= half) moved(y, x) = 160;
+    }
+  }
+  cv::Mat1b smoothed, smoothed_moved;
+  cv::GaussianBlur(grey, smoothed, cv::Size(0, 0), 1.0);
+  cv::GaussianBlur(moved, smoothed_moved, cv::Size(0, 0), 1.0);
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  AddPencil(&edges, &w);
+  const Candidate c = CandidateAt({176, 151}, {176, 148}, 3.0);
+  RidgeOptions ridge;
+  ridge.image = &smoothed;
+  ridge.next = &smoothed_moved;
+  const std::optional<Eigen::Vector2d> p = EndAlongAxis(edges, w, c, {0, 150}, 15.0, 3.0, ridge);
+  ASSERT_TRUE(p.has_value());
+  // From the last edge (x 186) on to the point: 188.5..192, the Gaussian of 1 px spreading the
+  // line's end by a pixel or two; across, onto the ridge (y 150 within 1 px).
+  EXPECT_GE(p->x(), 188.5) << p->transpose();
+  EXPECT_LE(p->x(), 192.0) << p->transpose();
+  EXPECT_NEAR(p->y(), 150.0, 1.0) << p->transpose();
+  // The same ridge holding still (the next frame unchanged) is background: the point stays at
+  // the last edge (x 186, y 148 as without the ridge).
+  ridge.next = &smoothed;
+  const std::optional<Eigen::Vector2d> still =
+      EndAlongAxis(edges, w, c, {0, 150}, 15.0, 3.0, ridge);
+  ASSERT_TRUE(still.has_value());
+  EXPECT_NEAR(still->x(), 186.0, 0.5) << still->transpose();
+}
+
 TEST(MotionTipStages, EndAlongAxisLeavesRoundEndsAndGapsAlone) {
   // A ring of radius 8 px: its normals point every way, so there is no axis (nothing returned).
   std::vector<EdgeMotion> ring;

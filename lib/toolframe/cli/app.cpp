@@ -377,6 +377,11 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   motion_tip_detect_cmd->add_option(
       "--axis-min-anisotropy", mo.axis_min_anisotropy,
       "The nearby edges' normals this many times more across the axis than along it");
+  motion_tip_detect_cmd->add_option(
+      "--axis-ridge-grey", mo.axis_ridge_grey,
+      "Beyond the last edge, on along a moving image ridge of this contrast (0: off)");
+  motion_tip_detect_cmd->add_option("--axis-ridge-px", mo.axis_ridge_px,
+                                    "How far the ridge may carry the point, px");
   CLI::Option* exclusion_radius_opt = motion_tip_detect_cmd->add_option(
       "--hand-exclusion-m", mo.hand_exclusion_radius_m,
       "The hand capsule's radius, m: robot-frame candidates on its image are dropped (0: off). "

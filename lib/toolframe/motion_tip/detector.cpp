@@ -240,9 +240,17 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
     if (o.extend_along_axis && !frame.demonstration && frame.has_hand_pose &&
         frame.camera_from_hand.translation.z() > 0 && !d.candidates.empty()) {
       Candidate& first = d.candidates.front();
+      // Then on along a moving image ridge (the point's last pixels), when asked for.
+      RidgeOptions ridge;
+      if (o.axis_ridge_grey > 0) {
+        ridge.image = &ea.smoothed;
+        ridge.next = &eb.smoothed;
+        ridge.min_grey = o.axis_ridge_grey;
+        ridge.max_px = o.axis_ridge_px;
+      }
       if (const std::optional<Eigen::Vector2d> p =
               EndAlongAxis(motions, weights, first, cam.Project(frame.camera_from_hand.translation),
-                           o.axis_extend_px, o.axis_min_anisotropy))
+                           o.axis_extend_px, o.axis_min_anisotropy, ridge))
         first.px = *p;
     }
     t2 = Clock::now();
@@ -380,6 +388,8 @@ std::string DetectorOptions::Problem() const {
   if (!(distal_tie_px >= 0)) return "--distal-tie-px: must be >= 0";
   if (!(axis_extend_px >= 0)) return "--axis-extend-px: must be >= 0";
   if (!(axis_min_anisotropy >= 1)) return "--axis-min-anisotropy: must be >= 1";
+  if (!(axis_ridge_grey >= 0)) return "--axis-ridge-grey: must be >= 0";
+  if (!(axis_ridge_px >= 0)) return "--axis-ridge-px: must be >= 0";
   if (!(distal_max_global_px >= 0)) return "--distal-max-global-px: must be >= 0";
   if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
       !hand_exclusion_to_m.allFinite())

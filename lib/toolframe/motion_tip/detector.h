@@ -92,6 +92,11 @@ struct DetectorOptions {
   bool extend_along_axis = true;
   double axis_extend_px = 15.0;
   double axis_min_anisotropy = 3.0;
+  // Then on along the axis, at most axis_ridge_px, while the image shows a thin ridge of at least
+  // axis_ridge_grey grey levels that has moved (the next frame differs there by half its contrast):
+  // a point's last pixels, too faint for Canny (0: off; docs/motion-tip.md).
+  double axis_ridge_grey = 6.0;
+  double axis_ridge_px = 10.0;
   int robot_candidates = 1;           // per frame with a hand pose (the first)
   int demonstration_candidates = 10;  // per demonstration frame (paper 2, sec. IV)
   int threads = 0;                    // workers over frames; 0: hardware concurrency

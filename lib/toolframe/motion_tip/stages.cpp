@@ -601,7 +601,7 @@ std::optional<Eigen::Vector2d> EndAlongAxis(const std::vector<EdgeMotion>& edges
                                             const std::vector<double>& weights,
                                             const Candidate& candidate,
                                             const Eigen::Vector2d& hand_px, double max_extend_px,
-                                            double min_anisotropy) {
+                                            double min_anisotropy, const RidgeOptions& ridge) {
   const double r = candidate.scale_px;
   const Eigen::Vector2d p0 = candidate.px;
   // The axis: across the dominant direction of the nearby moving edges' normals. (The apex's own
@@ -643,7 +643,50 @@ std::optional<Eigen::Vector2d> EndAlongAxis(const std::vector<EdgeMotion>& edges
     reach = a;
   }
   if (reach <= 0.5) return std::nullopt;
-  return Eigen::Vector2d(p0 + reach * d);
+  Eigen::Vector2d end = p0 + reach * d;
+  // Beyond the last edge: on along the axis while the image still shows a thin ridge there that
+  // has moved (the next frame differs at that pixel): the last pixels of a pale or dark point, too
+  // faint for Canny, and not background structure in line with the axis, which holds still.
+  if (ridge.image && ridge.next && ridge.max_px > 0) {
+    const cv::Mat1b& img = *ridge.image;
+    auto at = [&](const cv::Mat1b& m, const Eigen::Vector2d& q) {  // bilinear, NaN outside
+      const int x0 = static_cast<int>(std::floor(q.x())), y0 = static_cast<int>(std::floor(q.y()));
+      if (x0 < 0 || y0 < 0 || x0 + 1 >= m.cols || y0 + 1 >= m.rows)
+        return std::numeric_limits<double>::quiet_NaN();
+      const double fx = q.x() - x0, fy = q.y() - y0;
+      return (1 - fy) * ((1 - fx) * m(y0, x0) + fx * m(y0, x0 + 1)) +
+             fy * ((1 - fx) * m(y0 + 1, x0) + fx * m(y0 + 1, x0 + 1));
+    };
+    auto contrast = [&](const Eigen::Vector2d& q) {
+      return at(img, q) - 0.5 * (at(img, q + 3.0 * across) + at(img, q - 3.0 * across));
+    };
+    double sign = 0.0, best = 0.0;
+    for (double c = -2.0; c <= 2.0; c += 0.5) {
+      const double v = contrast(end + c * across);
+      if (std::isfinite(v) && std::abs(v) > best) {
+        best = std::abs(v);
+        sign = v > 0 ? 1.0 : -1.0;
+      }
+    }
+    Eigen::Vector2d track = end;
+    for (double s = 1.0; sign != 0.0 && s <= ridge.max_px; s += 1.0) {
+      const Eigen::Vector2d q = track + d;
+      double top = -std::numeric_limits<double>::infinity(), offset = 0.0;
+      for (double c = -1.0; c <= 1.0; c += 0.5) {
+        const double v = sign * contrast(q + c * across);
+        if (std::isfinite(v) && v > top) {
+          top = v;
+          offset = c;
+        }
+      }
+      const Eigen::Vector2d r_px = q + offset * across;
+      const double moved = std::abs(at(img, r_px) - at(*ridge.next, r_px));
+      if (!(top >= ridge.min_grey) || !(moved >= ridge.min_moved * top)) break;
+      track = r_px;
+    }
+    end = track;
+  }
+  return end;
 }
 
 }  // namespace toolframe::motion_tip

@@ -99,10 +99,23 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
 // chain is the moving edges within max(r, 2 px) of the axis line through the point, from 3 px
 // behind it to `max_extend_px` ahead, with gaps of at most 3 px along the axis. Returns the point
 // moved to the chain's farthest reach, or nothing when the chain does not go beyond it.
+// With `ridge.image` and `ridge.next` (this frame's and the next frame's smoothed grey images), the
+// point then goes on along the axis, 1 px at a time and up to `ridge.max_px`, while the image shows
+// a thin ridge there that has moved: the centre differs from the mean of the two sides 3 px away by
+// at least `ridge.min_grey`, with the sign it had where the chain ended, and the next frame differs
+// at that pixel by at least `ridge.min_moved` times that contrast (background structure in line
+// with the axis holds still). The ridge is followed within 1 px across at each step.
+struct RidgeOptions {
+  const cv::Mat1b* image = nullptr;
+  const cv::Mat1b* next = nullptr;
+  double min_grey = 6.0;
+  double min_moved = 0.5;
+  double max_px = 10.0;
+};
 std::optional<Eigen::Vector2d> EndAlongAxis(const std::vector<EdgeMotion>& edges,
                                             const std::vector<double>& weights,
                                             const Candidate& candidate,
                                             const Eigen::Vector2d& hand_px, double max_extend_px,
-                                            double min_anisotropy);
+                                            double min_anisotropy, const RidgeOptions& ridge = {});
 
 }  // namespace toolframe::motion_tip
