@@ -105,6 +105,9 @@ TEST(MotionTipCli, BadOptionsExitTwo) {
       {"motion-tip", "--dataset", kDemo.string(), "--out", out, "--axis-min-anisotropy", "0.5"});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("--axis-min-anisotropy"));
+  r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--axis-ridge-grey", "-2"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--axis-ridge-grey"));
   EXPECT_FALSE(fs::exists(fs::path(out) / "tool.json"));
   r = RunArgs({"motion-tip", "--dataset", (tmp.path() / "none").string(), "--out", out});
   EXPECT_EQ(r.code, kExitBadInput);
