@@ -64,7 +64,7 @@ TEST(MotionTipStages, AnEdgeStillAgainstTheFrameBeforeIsStatic) {
   a(cv::Rect(120, 40, 20, 120)).setTo(240);
   next(cv::Rect(140, 40, 20, 120)).setTo(240);
   const EdgeImage ea = PrepareEdges(a, EdgeOptions{}), en = PrepareEdges(next, EdgeOptions{});
-  const cv::Mat1b smoothed_before = Smoothed(before, EdgeOptions{});
+  const cv::Mat1b smoothed_before = PrepareEdges(before, EdgeOptions{}).smoothed;
   // The step's edge pixels on the rows the bar covers in the next frame that carry a motion of
   // more than 1 px (the near-zero candidates are within 1 px).
   auto moving_step = [&](const cv::Mat1b* other) {

@@ -86,11 +86,14 @@ class FrameImages {
   std::vector<Slot> slots_;
 };
 
-Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
-                     const dataset::Frame& partner, bool forward,
-                     const std::function<std::shared_ptr<const FrameImages::Images>(
-                         int which, double* load_ms, double* edges_ms)>& images,
-                     bool has_other, const DetectorOptions& o, const HandModel& hand) {
+// The detection of frames[self] paired with frames[partner] (the next frame, or the one before
+// when `forward` is false), with frames[*before] for the static gate when given.
+Detection DetectPair(const dataset::Dataset& data, const std::vector<const dataset::Frame*>& frames,
+                     FrameImages& cache, std::size_t self_index, std::size_t partner_index,
+                     bool forward, std::optional<std::size_t> before_index,
+                     const DetectorOptions& o, const HandModel& hand) {
+  const dataset::Frame& frame = *frames[self_index];
+  const dataset::Frame& partner = *frames[partner_index];
   Detection d;
   d.frame_id = frame.id;
   d.grasp = frame.grasp;
@@ -99,21 +102,19 @@ Detection DetectPair(const dataset::Dataset& data, const dataset::Frame& frame,
   d.paired_with = partner.id;
   const Clock::time_point start = Clock::now();
   try {
-    // The images of this frame (0), its partner (1) and the frame before (2), each made once per
-    // run: `load` and `edges` time what this detection made first.
-    const bool lk = o.motion.method == "lk";
+    // Each image is made once per run: `load` and `edges` time what this detection made first.
     const std::shared_ptr<const FrameImages::Images> self =
-        images(0, &d.times.load, &d.times.edges);
+        cache.Get(self_index, &d.times.load, &d.times.edges);
     const std::shared_ptr<const FrameImages::Images> next =
-        images(1, &d.times.load, &d.times.edges);
+        cache.Get(partner_index, &d.times.load, &d.times.edges);
     const std::shared_ptr<const FrameImages::Images> before =
-        has_other && !lk ? images(2, &d.times.load, &d.times.edges) : nullptr;
+        before_index ? cache.Get(*before_index, &d.times.load, &d.times.edges) : nullptr;
     const cv::Mat1b& a = self->grey;
     const EdgeImage &ea = self->edges, &eb = next->edges;
     const cv::Mat1b* other_smoothed =
         before && before->edges.smoothed.size() == a.size() ? &before->edges.smoothed : nullptr;
-    Clock::time_point t = Clock::now();
-    Clock::time_point t2 = t;
+    const bool lk = o.motion.method == "lk";
+    Clock::time_point t = Clock::now(), t2;
     std::vector<EdgeMotion> motions =
         lk ? TrackEdges(ea, eb, o.motion, o.edges.max_edges)
            : MatchEdges(ea, eb, o.motion, o.edges.max_edges, other_smoothed);
@@ -423,7 +424,9 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
         alone[s[k]] = true;
       } else if (k + 1 < s.size()) {
         partner[s[k]] = {s[k + 1], true};
-        if (k > 0 && options.motion.static_gate && options.motion.static_either_neighbour)
+        // (The gate is block matching's; Lucas-Kanade has none.)
+        if (k > 0 && options.motion.method == "block" && options.motion.static_gate &&
+            options.motion.static_either_neighbour)
           other[s[k]] = s[k - 1];
       } else {
         partner[s[k]] = {s[k - 1], false};
@@ -453,13 +456,11 @@ std::vector<Detection> DetectAll(const dataset::Dataset& data, const DetectorOpt
       d.reason = "the only frame of its sensor and grasp: no motion to measure";
       return;
     }
-    const std::size_t used[3] = {i, partner[i].first, other[i] ? *other[i] : i};
-    const auto images = [&](int which, double* load_ms, double* edges_ms) {
-      return cache.Get(used[which], load_ms, edges_ms);
-    };
-    out[i] = DetectPair(data, *frames[i], *frames[partner[i].first], partner[i].second, images,
-                        other[i].has_value(), options, hand);
-    for (int k = 0; k < (other[i] ? 3 : 2); ++k) cache.Release(used[k]);
+    out[i] = DetectPair(data, frames, cache, i, partner[i].first, partner[i].second, other[i],
+                        options, hand);
+    cache.Release(i);
+    cache.Release(partner[i].first);
+    if (other[i]) cache.Release(*other[i]);
   });
   return out;
 }

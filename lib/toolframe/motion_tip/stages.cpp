@@ -39,19 +39,13 @@ Eigen::Vector2d UnitGradient(const EdgeImage& e, int x, int y) {
 
 }  // namespace
 
-cv::Mat1b Smoothed(const cv::Mat1b& grey, const EdgeOptions& options) {
-  cv::Mat1b out;
-  if (options.blur_sigma_px > 0) {
-    cv::GaussianBlur(grey, out, cv::Size(0, 0), options.blur_sigma_px);
-  } else {
-    out = grey.clone();
-  }
-  return out;
-}
-
 EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options) {
   EdgeImage e;
-  e.smoothed = Smoothed(grey, options);
+  if (options.blur_sigma_px > 0) {
+    cv::GaussianBlur(grey, e.smoothed, cv::Size(0, 0), options.blur_sigma_px);
+  } else {
+    e.smoothed = grey.clone();
+  }
   cv::Sobel(e.smoothed, e.dx, CV_16S, 1, 0, 3);
   cv::Sobel(e.smoothed, e.dy, CV_16S, 0, 1, 3);
   cv::Canny(e.dx, e.dy, e.edges, options.canny_low, options.canny_high, true);

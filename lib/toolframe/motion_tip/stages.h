@@ -23,8 +23,6 @@ struct EdgeImage {
   cv::Mat1s dx, dy;
 };
 EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options);
-// The grey image smoothed as PrepareEdges smooths it (the Gaussian of blur_sigma_px).
-cv::Mat1b Smoothed(const cv::Mat1b& grey, const EdgeOptions& options);
 
 // One edge pixel of the first frame and its motion to the second.
 struct EdgeMotion {
