@@ -340,6 +340,95 @@ TEST(MotionTipStages, EndAlongAxisLeavesRoundEndsAndGapsAlone) {
   EXPECT_FALSE(EndAlongAxis(edges, still, t, Eigen::Vector2d(0, 150), 15.0, 1.0).has_value());
 }
 
+// Moving edges (weight 20) of a bar along +x, half-width 10 px about y = 150, from x = 100 to a
+// flat end at x = 200 (its corners at (200, 140) and (200, 160)). Normals point outward.
+void AddFlatEndedBar(std::vector<EdgeMotion>* edges, std::vector<double>* w) {
+  for (int x = 100; x <= 200; ++x) {
+    AddEdge(edges, w, {x, 140}, {0, -1}, 20.0);
+    AddEdge(edges, w, {x, 160}, {0, 1}, 20.0);
+  }
+  for (int y = 141; y < 160; ++y) AddEdge(edges, w, {200, y}, {1, 0}, 20.0);
+}
+
+// The smallest-scale peak whose apex lies within 4 px of `at` (the operator's corner response).
+std::optional<Candidate> PeakNear(const std::vector<Candidate>& peaks, const Eigen::Vector2d& at) {
+  std::optional<Candidate> best;
+  for (const Candidate& k : peaks)
+    if ((k.px - at).norm() < 4.0 && (!best || k.scale_px < best->scale_px)) best = k;
+  return best;
+}
+
+TEST(MotionTipStages, EndOfLargerScaleCentresAFlatEndsCorner) {
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  AddFlatEndedBar(&edges, &w);
+  std::vector<Candidate> peaks;
+  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  const std::optional<Candidate> corner = PeakNear(peaks, {200, 140});
+  ASSERT_TRUE(corner.has_value());
+  EXPECT_LT(corner->scale_px, 6.1);
+  const std::optional<Candidate> end = EndOfLargerScale(edges, w, peaks, *corner);
+  ASSERT_TRUE(end.has_value());
+  // The end's middle (200, 150), within 3 px (a bin of r / 3 = 2.8 px at the 8.5 px scale, the
+  // nearest to the half-width 10), found at 8.5 or 12 px.
+  EXPECT_LT((end->px - Eigen::Vector2d(200, 150)).norm(), 3.0) << end->px.transpose();
+  EXPECT_GE(end->scale_px, 8.4);
+  EXPECT_LE(end->scale_px, 12.1);
+  // Demanding more strength than the end has: nothing.
+  EXPECT_FALSE(EndOfLargerScale(edges, w, peaks, *corner, 1e3).has_value());
+  // Without the sides behind the end (only its last 2 px of side), no end is confirmed.
+  std::vector<EdgeMotion> stub;
+  std::vector<double> ws;
+  for (std::size_t i = 0; i < edges.size(); ++i)
+    if (edges[i].px.x() >= 198) {
+      stub.push_back(edges[i]);
+      ws.push_back(w[i]);
+    }
+  EXPECT_FALSE(EndOfLargerScale(stub, ws, peaks, *corner).has_value());
+}
+
+TEST(MotionTipStages, EndOfLargerScaleTakesTheFaceNotTheWholeHead) {
+  // A hammer seen side on: a handle along +x (half-width 4 px, to x = 136) under a head across
+  // it, x 136-170 and y 116-184, whose face is its end at y = 116 (corners (136, 116) and
+  // (170, 116)). The corner (170, 116) is on the end of two circles: the face's (17 px, apex
+  // (153, 116)) and the head top's (34 px, centred (136, 150), apex (170, 150)), which touches
+  // the face and the peen level with its centre, where they stop. The face is the corner's end.
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  for (int x = 100; x < 136; ++x) {
+    AddEdge(&edges, &w, {x, 146}, {0, -1}, 20.0);
+    AddEdge(&edges, &w, {x, 154}, {0, 1}, 20.0);
+  }
+  for (int y = 116; y <= 184; ++y) {
+    AddEdge(&edges, &w, {170, y}, {1, 0}, 20.0);
+    if (y < 146 || y > 154) AddEdge(&edges, &w, {136, y}, {-1, 0}, 20.0);
+  }
+  for (int x = 137; x < 170; ++x) {
+    AddEdge(&edges, &w, {x, 116}, {0, -1}, 20.0);
+    AddEdge(&edges, &w, {x, 184}, {0, 1}, 20.0);
+  }
+  std::vector<Candidate> peaks;
+  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  const std::optional<Candidate> corner = PeakNear(peaks, {170, 116});
+  ASSERT_TRUE(corner.has_value());
+  const std::optional<Candidate> end = EndOfLargerScale(edges, w, peaks, *corner);
+  ASSERT_TRUE(end.has_value());
+  // The face's middle (153, 116), within 4 px (a bin of r / 3 = 5.7 px at the 17 px scale).
+  EXPECT_LT((end->px - Eigen::Vector2d(153, 116)).norm(), 4.0) << end->px.transpose();
+}
+
+TEST(MotionTipStages, EndOfLargerScaleLeavesAPointedEndAlone) {
+  // The pencil's cone: its point has no broader end.
+  std::vector<EdgeMotion> edges;
+  std::vector<double> w;
+  AddPencil(&edges, &w);
+  std::vector<Candidate> peaks;
+  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  const std::optional<Candidate> point = PeakNear(peaks, {186, 150});
+  ASSERT_TRUE(point.has_value());
+  EXPECT_FALSE(EndOfLargerScale(edges, w, peaks, *point).has_value());
+}
+
 TEST(MotionTipStages, NoMotionNoCandidate) {
   const cv::Mat1b a = Scene({0, 0}, 3);
   const EdgeImage e = PrepareEdges(a, EdgeOptions{});

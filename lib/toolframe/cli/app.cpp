@@ -382,6 +382,12 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "Beyond the last edge, on along a moving image ridge of this contrast (0: off)");
   motion_tip_detect_cmd->add_option("--axis-ridge-px", mo.axis_ridge_px,
                                     "How far the ridge may carry the point, px");
+  motion_tip_detect_cmd->add_option(
+      "--end-min-ratio", mo.end_min_ratio,
+      "Robot frames: a corner replaced by the larger-scale end it lies on, this share as strong "
+      "(0: off)");
+  motion_tip_detect_cmd->add_option("--end-max-offset", mo.end_max_offset,
+                                    "The corner within this many of the end's radii of its apex");
   CLI::Option* exclusion_radius_opt = motion_tip_detect_cmd->add_option(
       "--hand-exclusion-m", mo.hand_exclusion_radius_m,
       "The hand capsule's radius, m: robot-frame candidates on its image are dropped (0: off). "

@@ -206,8 +206,12 @@ Detection DetectPair(const dataset::Dataset& data, const std::vector<const datas
       };
     }
     // With the distal choice the whole pool is kept here, cut to `keep` after it.
+    std::vector<Candidate> peaks;
+    const bool robot_pose =
+        !frame.demonstration && frame.has_hand_pose && frame.camera_from_hand.translation.z() > 0;
     d.candidates =
-        InterestPoints(motions, weights, a.size(), o.interest, distal ? keep + 200 : keep, admit);
+        InterestPoints(motions, weights, a.size(), o.interest, distal ? keep + 200 : keep, admit,
+                       robot_pose && o.end_min_ratio > 0 ? &peaks : nullptr);
     const bool any_before_exclusion = !d.candidates.empty() || on_hand > 0;
     if (distal && !d.candidates.empty()) {
       // toolframe's distal choice (docs/motion-tip.md): of the candidates at least
@@ -237,6 +241,13 @@ Detection DetectPair(const dataset::Dataset& data, const std::vector<const datas
     }
     if (static_cast<int>(d.candidates.size()) > keep)
       d.candidates.resize(static_cast<std::size_t>(keep));
+    // Stage 6d: a corner of a broader end replaced by that end's middle.
+    if (robot_pose && o.end_min_ratio > 0 && !d.candidates.empty()) {
+      if (const std::optional<Candidate> end = EndOfLargerScale(
+              motions, weights, peaks, d.candidates.front(), o.end_min_ratio, o.end_max_offset);
+          end && (!admit || admit(*end)))
+        d.candidates.front() = *end;
+    }
     // Stage 6c: the chosen candidate's point carried along the tool's axis to its last edge.
     if (o.extend_along_axis && !frame.demonstration && frame.has_hand_pose &&
         frame.camera_from_hand.translation.z() > 0 && !d.candidates.empty()) {
@@ -391,6 +402,8 @@ std::string DetectorOptions::Problem() const {
   if (!(axis_min_anisotropy >= 1)) return "--axis-min-anisotropy: must be >= 1";
   if (!(axis_ridge_grey >= 0)) return "--axis-ridge-grey: must be >= 0";
   if (!(axis_ridge_px >= 0)) return "--axis-ridge-px: must be >= 0";
+  if (!(end_min_ratio >= 0)) return "--end-min-ratio: must be >= 0";
+  if (!(end_max_offset > 0)) return "--end-max-offset: must be > 0";
   if (!(distal_max_global_px >= 0)) return "--distal-max-global-px: must be >= 0";
   if (!(hand_exclusion_radius_m >= 0) || !hand_exclusion_from_m.allFinite() ||
       !hand_exclusion_to_m.allFinite())

@@ -97,6 +97,11 @@ struct DetectorOptions {
   // a point's last pixels, too faint for Canny (0: off; docs/motion-tip.md).
   double axis_ridge_grey = 6.0;
   double axis_ridge_px = 10.0;
+  // Robot frames: the chosen candidate replaced by the larger-scale end it is a corner of, at
+  // least end_min_ratio as strong (stage 6d, toolframe's: a hammer's face; 0: off), the corner
+  // within end_max_offset of that end's radii of its apex.
+  double end_min_ratio = 0.5;
+  double end_max_offset = 1.2;
   int robot_candidates = 1;           // per frame with a hand pose (the first)
   int demonstration_candidates = 10;  // per demonstration frame (paper 2, sec. IV)
   int threads = 0;                    // workers over frames; 0: hardware concurrency

@@ -428,7 +428,8 @@ double BlurredAt(const cv::Mat1f& grid, int x, int y) {
 std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
                                       const InterestOptions& options, int max_candidates,
-                                      const std::function<bool(const Candidate&)>& admit) {
+                                      const std::function<bool(const Candidate&)>& admit,
+                                      std::vector<Candidate>* peaks) {
   const int n_scales = options.scales;
   // The vote grids live in a per-thread workspace reused from call to call: allocating ~10 MB of
   // fresh grids per frame cost more in page faults than the voting itself (5x the voting's time
@@ -579,6 +580,7 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
   }
   std::sort(found.begin(), found.end(),
             [](const Candidate& p, const Candidate& q) { return p.response > q.response; });
+  if (peaks) *peaks = found;
   std::vector<Candidate> kept;
   for (const Candidate& c : found) {
     if (static_cast<int>(kept.size()) >= max_candidates) break;
@@ -589,6 +591,51 @@ std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
     if (!near) kept.push_back(c);
   }
   return kept;
+}
+
+std::optional<Candidate> EndOfLargerScale(const std::vector<EdgeMotion>& edges,
+                                          const std::vector<double>& weights,
+                                          const std::vector<Candidate>& peaks,
+                                          const Candidate& chosen, double min_ratio,
+                                          double max_offset) {
+  // A moving edge tangent to the circle at `at`: within max(1.5 px, r / 4) (the scales are a
+  // factor sqrt(2) apart, so a side may lie up to r / 5 off the nearest scale's circle), its
+  // normal within 30 degrees of `dir` (either sign).
+  auto tangent = [&](const Eigen::Vector2d& at, const Eigen::Vector2d& dir, double r) {
+    const double near = std::max(1.5, 0.25 * r);
+    for (std::size_t i = 0; i < edges.size(); ++i)
+      if (weights[i] > 2.0 && (edges[i].px - at).norm() <= near &&
+          std::abs(edges[i].normal.dot(dir)) >= 0.866)
+        return true;
+    return false;
+  };
+  std::optional<Candidate> best;
+  for (const Candidate& k : peaks) {
+    if (k.scale_px <= chosen.scale_px * 1.01 || k.response < min_ratio * chosen.response) continue;
+    const Eigen::Vector2d u = k.px - k.centre_px;
+    if (u.norm() < 0.5 * k.scale_px) continue;  // a closed shape: no end
+    const Eigen::Vector2d q = chosen.px - k.centre_px, a = u.normalized();
+    const double along = q.dot(a), across = std::abs(q.x() * a.y() - q.y() * a.x());
+    if (along < 0.4 * k.scale_px || along > 1.4 * k.scale_px || across < 0.25 * k.scale_px ||
+        across > max_offset * k.scale_px)
+      continue;
+    // An end, not any circle through the corner: tangent to the tool's end at the apex and to
+    // both its sides, level with the centre and a quarter radius behind it (the sides run on
+    // into the tool's body; a circle across a hammer's whole head would touch its face and
+    // peen, which do not run on behind).
+    const Eigen::Vector2d side(-a.y(), a.x());
+    const double r = k.scale_px;
+    bool sides = tangent(k.px, a, r);
+    for (const double behind : {0.0, -0.25 * r})
+      for (const double sign : {1.0, -1.0})
+        sides = sides && tangent(k.centre_px + sign * r * side + behind * a, side, r);
+    if (!sides) continue;
+    // The narrowest such end: the corner's own (a hammer's face, not its whole head).
+    if (!best || k.scale_px < best->scale_px * 0.99 ||
+        (k.scale_px < best->scale_px * 1.01 && k.response > best->response))
+      best = k;
+  }
+  return best;
 }
 
 std::optional<Eigen::Vector2d> EndAlongAxis(const std::vector<EdgeMotion>& edges,

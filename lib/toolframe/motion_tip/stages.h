@@ -87,7 +87,26 @@ std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const Gl
 std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
                                       const InterestOptions& options, int max_candidates,
-                                      const std::function<bool(const Candidate&)>& admit = {});
+                                      const std::function<bool(const Candidate&)>& admit = {},
+                                      std::vector<Candidate>* peaks = nullptr);
+
+// Stage 6d (toolframe's): the end a candidate is the corner of. A flat or broad end (a hammer's
+// face seen edge-on, a screwdriver's blade) has a convex corner at each side, where the operator
+// fires at a small scale, and the distal choice takes the corner farther from the hand; the end
+// itself is a peak at a larger scale, the circle tangent to the end and both sides, whose apex is
+// the end's middle. Of the `peaks` (InterestPoints' local maxima before suppression) at a larger
+// scale than `chosen` and at least `min_ratio` times as strong, those that are one-sided (apex
+// at least half a radius from the centre), have the chosen point on their end (0.4-1.4 radii
+// beyond the centre along the apex direction, 0.25-`max_offset` radii to the side) and are
+// tangent to moving edges (weight > 2) at the apex and at both sides, level with the centre
+// and a quarter radius behind it: the smallest (then strongest); its candidate, or nothing. A
+// thin pointed end has no such peak (its larger circles touch the sides only, and the end
+// weighting removes them).
+std::optional<Candidate> EndOfLargerScale(const std::vector<EdgeMotion>& edges,
+                                          const std::vector<double>& weights,
+                                          const std::vector<Candidate>& peaks,
+                                          const Candidate& chosen, double min_ratio = 0.5,
+                                          double max_offset = 1.2);
 
 // Stage 6c (toolframe's): a candidate's point carried along the tool's axis to the last moving edge
 // chained to it. The axis is the local orientation of the moving edges (weight > 2) within
