@@ -9,8 +9,8 @@ e.g. the paper's strongest against the distal choice (docs/motion-tip.md):
 With CROP (px), each tile is the image within CROP px (across; 3/4 of it up and down) of the true
 tip, enlarged to the tile: for differences of a few pixels.
 
-Magenta circle: the truth (truth.json's tip_px.image); red: run A's first candidate; green: run
-B's. Needs PIL (Debian python3-pil, scripts/setup.sh)."""
+Magenta circle: the truth (truth.json's tip_px.image), magenta squares its visible other_tips (a
+hammer's second end); red: run A's first candidate; green: run B's. Needs PIL (Debian python3-pil, scripts/setup.sh)."""
 import glob
 import json
 import os
@@ -53,6 +53,10 @@ def main():
         if tip:
             x, y = at(tip)
             draw.ellipse([x - 9, y - 9, x + 9, y + 9], outline=(255, 0, 255), width=3)
+        for other in truth.get(f, {}).get("other_tips", []):
+            if other.get("tip_visible") and other.get("tip_px", {}).get("image"):
+                x, y = at(other["tip_px"]["image"])
+                draw.rectangle([x - 8, y - 8, x + 8, y + 8], outline=(255, 0, 255), width=3)
         for run, colour in ((a, (255, 40, 40)), (b, (40, 255, 40))):
             if f in run:
                 x, y = at(run[f])

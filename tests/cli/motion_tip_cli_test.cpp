@@ -108,6 +108,12 @@ TEST(MotionTipCli, BadOptionsExitTwo) {
   r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--axis-ridge-grey", "-2"});
   EXPECT_EQ(r.code, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("--axis-ridge-grey"));
+  r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--end-min-ratio", "-1"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--end-min-ratio"));
+  r = RunArgs({"motion-tip", "--dataset", kDemo.string(), "--out", out, "--end-max-offset", "0"});
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("--end-max-offset"));
   EXPECT_FALSE(fs::exists(fs::path(out) / "tool.json"));
   r = RunArgs({"motion-tip", "--dataset", (tmp.path() / "none").string(), "--out", out});
   EXPECT_EQ(r.code, kExitBadInput);

@@ -54,6 +54,11 @@ nlohmann::json Config(const MotionTipCommandOptions& o) {
                                    : nlohmann::json("half diagonal");
   j["mixing"] = o.mixing ? nlohmann::json(*o.mixing) : nlohmann::json("em");
   j["distal_cluster"] = o.distal_cluster;
+  // The toolframe stages' switches (docs/motion-tip.md, stages 6b-6d).
+  j["distal_fraction"] = d.distal_fraction;
+  j["end_min_ratio"] = d.end_min_ratio;
+  j["extend_along_axis"] = d.extend_along_axis;
+  j["axis_ridge_grey"] = d.axis_ridge_grey;
   return j;
 }
 
