@@ -53,9 +53,10 @@ class FrameImages {
       try {
         const Clock::time_point t0 = Clock::now();
         auto images = std::make_shared<Images>();
-        images->grey = LoadGrey(data_, *frames_[i]);
+        cv::Mat3b colour;
+        images->grey = LoadGrey(data_, *frames_[i], options_.colour ? &colour : nullptr);
         const Clock::time_point t1 = Clock::now();
-        images->edges = PrepareEdges(images->grey, options_);
+        images->edges = PrepareEdges(images->grey, options_, colour.empty() ? nullptr : &colour);
         *load_ms += Ms(t0, t1);
         *edges_ms += Ms(t1, Clock::now());
         s.images = std::move(images);
@@ -355,13 +356,18 @@ const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const datase
              : data.MonoCalibrationOf(frame.sensor);
 }
 
-cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame) {
+cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame, cv::Mat3b* colour) {
   const dataset::Sensor& sensor = data.manifest().SensorOf(frame);
   const char* role = sensor.type == dataset::SensorType::kStereo ? "left" : "image";
-  const cv::Mat image = dataset::LoadImage(data, frame, role, cv::IMREAD_GRAYSCALE);
+  const cv::Mat image =
+      dataset::LoadImage(data, frame, role, colour ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
   const camera::PinholeCamera& cam = CameraOf(data, frame);
   dataset::CheckImageSize(data, frame, role, image, cam.width_px, cam.height_px);
-  return image;
+  if (!colour) return image;
+  *colour = image;
+  cv::Mat1b grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  return grey;
 }
 
 const char* StatusName(Status status) {

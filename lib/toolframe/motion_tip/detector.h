@@ -17,6 +17,9 @@ struct EdgeOptions {
   double canny_low = 30.0;     // on the 3x3 Sobel magnitude (L2) of the smoothed image
   double canny_high = 80.0;
   int max_edges = 6000;  // evenly thinned to at most this many edge pixels per frame
+  // Gradients from the colour image: per pixel the channel with the largest gradient (the block
+  // matching stays on grey). A pale point on a pale background of another hue.
+  bool colour = false;
 };
 
 struct MotionOptions {

@@ -39,15 +39,47 @@ Eigen::Vector2d UnitGradient(const EdgeImage& e, int x, int y) {
 
 }  // namespace
 
-EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options) {
+EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options, const cv::Mat3b* colour) {
   EdgeImage e;
   if (options.blur_sigma_px > 0) {
     cv::GaussianBlur(grey, e.smoothed, cv::Size(0, 0), options.blur_sigma_px);
   } else {
     e.smoothed = grey.clone();
   }
-  cv::Sobel(e.smoothed, e.dx, CV_16S, 1, 0, 3);
-  cv::Sobel(e.smoothed, e.dy, CV_16S, 0, 1, 3);
+  if (options.colour && colour && colour->size() == grey.size()) {
+    cv::Mat3b c;
+    if (options.blur_sigma_px > 0) {
+      cv::GaussianBlur(*colour, c, cv::Size(0, 0), options.blur_sigma_px);
+    } else {
+      c = *colour;
+    }
+    cv::Mat dxc, dyc;
+    cv::Sobel(c, dxc, CV_16S, 1, 0, 3);
+    cv::Sobel(c, dyc, CV_16S, 0, 1, 3);
+    e.dx.create(grey.size());
+    e.dy.create(grey.size());
+    for (int y = 0; y < grey.rows; ++y) {
+      const cv::Vec3s* gx = dxc.ptr<cv::Vec3s>(y);
+      const cv::Vec3s* gy = dyc.ptr<cv::Vec3s>(y);
+      short* ox = e.dx.ptr<short>(y);
+      short* oy = e.dy.ptr<short>(y);
+      for (int x = 0; x < grey.cols; ++x) {
+        int best = 0, top = -1;
+        for (int k = 0; k < 3; ++k) {
+          const int m = gx[x][k] * gx[x][k] + gy[x][k] * gy[x][k];
+          if (m > top) {
+            top = m;
+            best = k;
+          }
+        }
+        ox[x] = gx[x][best];
+        oy[x] = gy[x][best];
+      }
+    }
+  } else {
+    cv::Sobel(e.smoothed, e.dx, CV_16S, 1, 0, 3);
+    cv::Sobel(e.smoothed, e.dy, CV_16S, 0, 1, 3);
+  }
   cv::Canny(e.dx, e.dy, e.edges, options.canny_low, options.canny_high, true);
   return e;
 }

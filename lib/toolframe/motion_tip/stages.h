@@ -14,7 +14,9 @@ namespace toolframe::motion_tip {
 
 // A frame's grey image (mono: "image", stereo: "left") checked against its calibration's size;
 // throws InputError naming the file and field.
-cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame);
+// With `colour`, the image is decoded in colour, returned there, and converted to grey.
+cv::Mat1b LoadGrey(const dataset::Dataset& data, const dataset::Frame& frame,
+                   cv::Mat3b* colour = nullptr);
 
 // A frame ready for matching: the smoothed grey image, its Canny edges and Sobel gradients.
 struct EdgeImage {
@@ -22,7 +24,10 @@ struct EdgeImage {
   cv::Mat1b edges;  // 255 on edge pixels
   cv::Mat1s dx, dy;
 };
-EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options);
+// With `colour` (the same image in BGR) and options.colour, the gradients are per pixel those of
+// the smoothed channel whose gradient is largest; the smoothed grey image is kept for matching.
+EdgeImage PrepareEdges(const cv::Mat1b& grey, const EdgeOptions& options,
+                       const cv::Mat3b* colour = nullptr);
 
 // One edge pixel of the first frame and its motion to the second.
 struct EdgeMotion {
