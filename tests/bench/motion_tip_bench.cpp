@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "toolframe/core/allocator.h"
 #include "toolframe/dataset/dataset.h"
@@ -23,11 +24,20 @@ void BM_MotionTipFrame(benchmark::State& state) {
   const dataset::Dataset data = dataset::Dataset::Open(std::filesystem::path(TOOLFRAME_SOURCE_DIR) /
                                                        "datasets" / "motion-drill-demo");
   std::vector<cv::Mat1b> frames;
-  for (std::size_t i = 0; i < 8; ++i)
-    frames.push_back(dataset::LoadImage(data, data.frame(i), "image", cv::IMREAD_GRAYSCALE));
+  std::vector<cv::Mat3b> colour;
+  for (std::size_t i = 0; i < 8; ++i) {
+    colour.push_back(dataset::LoadImage(data, data.frame(i), "image", cv::IMREAD_COLOR));
+    cv::Mat1b grey;
+    cv::cvtColor(colour.back(), grey, cv::COLOR_BGR2GRAY);
+    frames.push_back(grey);
+  }
   motion_tip::DetectorOptions o;
   o.motion.method = state.range(0) == 0 ? "block" : "lk";
   o.motion.static_either_neighbour = state.range(1) != 0;  // before:0 measures the gate without it
+  o.edges.colour = state.range(2) != 0;                    // the gradients from the colour image
+  auto prepare = [&](std::size_t i) {
+    return motion_tip::PrepareEdges(frames[i], o.edges, &colour[i]);
+  };
   double edges = 0, motion = 0, affine = 0, interest = 0;
   std::size_t k = 0;
   motion_tip::EdgeImage previous, last;  // the frame before's and this frame's, kept
@@ -39,9 +49,8 @@ void BM_MotionTipFrame(benchmark::State& state) {
   for (auto _ : state) {
     // Frames 1..6 paired with the next, with the one before for the static gate (DetectAll's
     // pairing of a frame inside its sequence).
-    const cv::Mat1b& before = frames[k % 6];
-    const cv::Mat1b& a = frames[k % 6 + 1];
-    const cv::Mat1b& b = frames[k % 6 + 2];
+    const std::size_t i_before = k % 6, i_a = k % 6 + 1, i_b = k % 6 + 2;
+    const cv::Mat1b& a = frames[i_a];
     ++k;
     const auto t0 = Clock::now();
     // As DetectAll does, each frame's edges are found once: this frame's were the previous
@@ -49,11 +58,11 @@ void BM_MotionTipFrame(benchmark::State& state) {
     // image is the one found with its edges.
     const int ia = static_cast<int>((k - 1) % 6) + 1;
     if (last_index != ia) {
-      previous = motion_tip::PrepareEdges(before, o.edges);
-      last = motion_tip::PrepareEdges(a, o.edges);
+      previous = prepare(i_before);
+      last = prepare(i_a);
     }
     const motion_tip::EdgeImage ea = last;
-    const motion_tip::EdgeImage eb = motion_tip::PrepareEdges(b, o.edges);
+    const motion_tip::EdgeImage eb = prepare(i_b);
     const auto t1 = Clock::now();
     const cv::Mat1b other = o.motion.method == "block" && o.motion.static_either_neighbour
                                 ? previous.smoothed
@@ -86,10 +95,11 @@ void BM_MotionTipFrame(benchmark::State& state) {
   state.counters["interest_ms"] = interest / n;
 }
 BENCHMARK(BM_MotionTipFrame)
-    ->Args({0, 1})
-    ->Args({0, 0})
-    ->Args({1, 0})
-    ->ArgNames({"lk", "before"})
+    ->Args({0, 1, 0})
+    ->Args({0, 1, 1})
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->ArgNames({"lk", "before", "colour"})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -429,6 +429,34 @@ TEST(MotionTipStages, EndOfLargerScaleLeavesAPointedEndAlone) {
   EXPECT_FALSE(EndOfLargerScale(edges, w, peaks, *point).has_value());
 }
 
+TEST(MotionTipStages, ColourEdgesSeeAHueTheGreyImageDoesNot) {
+  // A bar of a cream hue (BGR 120, 215, 215: grey 204 by OpenCV's weights) on a light grey
+  // background (200, 200, 200): 4 grey levels apart, 80 in the blue channel. The grey image's
+  // gradient (at most 4 x 4 = 16 after the 3x3 Sobel) stays under Canny's low threshold of 30;
+  // the colour gradients (blue: 4 x 80 = 320) find the bar's two long sides.
+  cv::Mat3b colour(120, 160, cv::Vec3b(200, 200, 200));
+  colour(cv::Rect(20, 50, 120, 20)).setTo(cv::Vec3b(120, 215, 215));
+  cv::Mat1b grey;
+  cv::cvtColor(colour, grey, cv::COLOR_BGR2GRAY);
+  EdgeOptions grey_only;
+  grey_only.colour = false;
+  EXPECT_EQ(cv::countNonZero(PrepareEdges(grey, grey_only, &colour).edges), 0);
+  // Without the colour image, the colour option falls back to grey.
+  EXPECT_EQ(cv::countNonZero(PrepareEdges(grey, EdgeOptions{}).edges), 0);
+  const EdgeImage e = PrepareEdges(grey, EdgeOptions{}, &colour);
+  // Both long sides (rows 49-50 and 69-70 for a 1 px blur) along the bar's 100 inner columns.
+  int top = 0, bottom = 0;
+  for (int x = 30; x < 130; ++x) {
+    top += e.edges(49, x) || e.edges(50, x);
+    bottom += e.edges(69, x) || e.edges(70, x);
+  }
+  EXPECT_EQ(top, 100);
+  EXPECT_EQ(bottom, 100);
+  // The gradient is the blue channel's: at the top side it points up, out of the bar (blue is
+  // 200 above, 120 inside).
+  EXPECT_LT(e.dy(50, 80) + e.dy(49, 80), 0);
+}
+
 TEST(MotionTipStages, NoMotionNoCandidate) {
   const cv::Mat1b a = Scene({0, 0}, 3);
   const EdgeImage e = PrepareEdges(a, EdgeOptions{});

@@ -55,6 +55,7 @@ nlohmann::json Config(const MotionTipCommandOptions& o) {
   j["mixing"] = o.mixing ? nlohmann::json(*o.mixing) : nlohmann::json("em");
   j["distal_cluster"] = o.distal_cluster;
   // The toolframe stages' switches (docs/motion-tip.md, stages 6b-6d).
+  j["colour_edges"] = d.edges.colour;
   j["distal_fraction"] = d.distal_fraction;
   j["end_min_ratio"] = d.end_min_ratio;
   j["extend_along_axis"] = d.extend_along_axis;

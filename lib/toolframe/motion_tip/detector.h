@@ -18,8 +18,9 @@ struct EdgeOptions {
   double canny_high = 80.0;
   int max_edges = 6000;  // evenly thinned to at most this many edge pixels per frame
   // Gradients from the colour image: per pixel the channel with the largest gradient (the block
-  // matching stays on grey). A pale point on a pale background of another hue.
-  bool colour = false;
+  // matching stays on grey): a pale point on a pale background of another hue (docs/motion-tip.md).
+  // A grey image decoded in colour gives three equal channels, the grey gradients.
+  bool colour = true;
 };
 
 struct MotionOptions {
