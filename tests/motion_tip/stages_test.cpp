@@ -350,6 +350,14 @@ void AddFlatEndedBar(std::vector<EdgeMotion>* edges, std::vector<double>* w) {
   for (int y = 141; y < 160; ++y) AddEdge(edges, w, {200, y}, {1, 0}, 20.0);
 }
 
+// Every local maximum of the operator with the default options on a 400 x 300 image.
+std::vector<Candidate> AllPeaks(const std::vector<EdgeMotion>& edges,
+                                const std::vector<double>& w) {
+  std::vector<Candidate> peaks;
+  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  return peaks;
+}
+
 // The smallest-scale peak whose apex lies within 4 px of `at` (the operator's corner response).
 std::optional<Candidate> PeakNear(const std::vector<Candidate>& peaks, const Eigen::Vector2d& at) {
   std::optional<Candidate> best;
@@ -362,8 +370,7 @@ TEST(MotionTipStages, EndOfLargerScaleCentresAFlatEndsCorner) {
   std::vector<EdgeMotion> edges;
   std::vector<double> w;
   AddFlatEndedBar(&edges, &w);
-  std::vector<Candidate> peaks;
-  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  const std::vector<Candidate> peaks = AllPeaks(edges, w);
   const std::optional<Candidate> corner = PeakNear(peaks, {200, 140});
   ASSERT_TRUE(corner.has_value());
   EXPECT_LT(corner->scale_px, 6.1);
@@ -407,8 +414,7 @@ TEST(MotionTipStages, EndOfLargerScaleTakesTheFaceNotTheWholeHead) {
     AddEdge(&edges, &w, {x, 116}, {0, -1}, 20.0);
     AddEdge(&edges, &w, {x, 184}, {0, 1}, 20.0);
   }
-  std::vector<Candidate> peaks;
-  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  const std::vector<Candidate> peaks = AllPeaks(edges, w);
   const std::optional<Candidate> corner = PeakNear(peaks, {170, 116});
   ASSERT_TRUE(corner.has_value());
   const std::optional<Candidate> end = EndOfLargerScale(edges, w, peaks, *corner);
@@ -422,8 +428,7 @@ TEST(MotionTipStages, EndOfLargerScaleLeavesAPointedEndAlone) {
   std::vector<EdgeMotion> edges;
   std::vector<double> w;
   AddPencil(&edges, &w);
-  std::vector<Candidate> peaks;
-  InterestPoints(edges, w, cv::Size(400, 300), InterestOptions{}, 10, {}, &peaks);
+  const std::vector<Candidate> peaks = AllPeaks(edges, w);
   const std::optional<Candidate> point = PeakNear(peaks, {186, 150});
   ASSERT_TRUE(point.has_value());
   EXPECT_FALSE(EndOfLargerScale(edges, w, peaks, *point).has_value());

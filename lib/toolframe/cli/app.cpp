@@ -337,10 +337,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   motion_tip_detect_cmd->add_option("--blur-sigma-px", mo.edges.blur_sigma_px,
                                     "Gaussian smoothing before the edges and block matching");
   motion_tip_detect_cmd->add_option("--canny-low", mo.edges.canny_low, "Canny low threshold");
+  motion_tip_detect_cmd->add_option("--canny-high", mo.edges.canny_high, "Canny high threshold");
   motion_tip_detect_cmd->add_flag("--colour-edges,!--grey-edges", mo.edges.colour,
                                   "Edges from the colour channel with the largest gradient (on; "
                                   "--grey-edges: from the grey image)");
-  motion_tip_detect_cmd->add_option("--canny-high", mo.edges.canny_high, "Canny high threshold");
   motion_tip_detect_cmd->add_option("--max-edges", mo.edges.max_edges,
                                     "Edge pixels matched per frame, evenly thinned");
   motion_tip_detect_cmd->add_option("--patch-radius-px", mo.motion.patch_radius_px,

@@ -242,7 +242,8 @@ Detection DetectPair(const dataset::Dataset& data, const std::vector<const datas
     }
     if (static_cast<int>(d.candidates.size()) > keep)
       d.candidates.resize(static_cast<std::size_t>(keep));
-    // Stage 6d: a corner of a broader end replaced by that end's middle.
+    // Stage 6d: a corner of a broader end replaced by that end's middle (not by a peak on the
+    // robot's hand).
     if (robot_pose && o.end_min_ratio > 0 && !d.candidates.empty()) {
       if (const std::optional<Candidate> end = EndOfLargerScale(
               motions, weights, peaks, d.candidates.front(), o.end_min_ratio, o.end_max_offset);
@@ -250,8 +251,7 @@ Detection DetectPair(const dataset::Dataset& data, const std::vector<const datas
         d.candidates.front() = *end;
     }
     // Stage 6c: the chosen candidate's point carried along the tool's axis to its last edge.
-    if (o.extend_along_axis && !frame.demonstration && frame.has_hand_pose &&
-        frame.camera_from_hand.translation.z() > 0 && !d.candidates.empty()) {
+    if (o.extend_along_axis && robot_pose && !d.candidates.empty()) {
       Candidate& first = d.candidates.front();
       // Then on along a moving image ridge (the point's last pixels), when asked for.
       RidgeOptions ridge;

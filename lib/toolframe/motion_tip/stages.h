@@ -88,7 +88,8 @@ std::vector<double> MotionWeights(const std::vector<EdgeMotion>& edges, const Gl
 // blurred by one bin, and divided by r, so that an end of any radius scores the same. Candidates
 // are local maxima over position and scale, strongest first, none within the radius of a
 // stronger one, at most `max_candidates`. With `admit`, a candidate it refuses (the robot's own
-// hand) is dropped before that suppression, so it suppresses nothing.
+// hand) is dropped before that suppression, so it suppresses nothing. With `peaks`, every local
+// maximum before the admission and the suppression, strongest first (for stage 6d).
 std::vector<Candidate> InterestPoints(const std::vector<EdgeMotion>& edges,
                                       const std::vector<double>& weights, const cv::Size& size,
                                       const InterestOptions& options, int max_candidates,
