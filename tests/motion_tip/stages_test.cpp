@@ -384,14 +384,14 @@ TEST(MotionTipStages, EndOfLargerScaleCentresAFlatEndsCorner) {
   // Demanding more strength than the end has: nothing.
   EXPECT_FALSE(EndOfLargerScale(edges, w, peaks, *corner, 1e3).has_value());
   // Without the sides behind the end (only its last 2 px of side), no end is confirmed.
-  std::vector<EdgeMotion> stub;
+  std::vector<EdgeMotion> short_end;
   std::vector<double> ws;
   for (std::size_t i = 0; i < edges.size(); ++i)
     if (edges[i].px.x() >= 198) {
-      stub.push_back(edges[i]);
+      short_end.push_back(edges[i]);
       ws.push_back(w[i]);
     }
-  EXPECT_FALSE(EndOfLargerScale(stub, ws, peaks, *corner).has_value());
+  EXPECT_FALSE(EndOfLargerScale(short_end, ws, peaks, *corner).has_value());
 }
 
 TEST(MotionTipStages, EndOfLargerScaleTakesTheFaceNotTheWholeHead) {
