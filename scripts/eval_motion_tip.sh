@@ -5,6 +5,8 @@
 #   scripts/eval_motion_tip.sh [SEED] [OUT] [SEQUENCES_PER_TOOL]   (defaults 7000 /tmp/motion-eval 2)
 # MOTION_TIP_ARGS (environment): extra detector options for `toolframe motion-tip`, e.g.
 # MOTION_TIP_ARGS="--canny-low 30 --canny-high 80". Sequences already in OUT are reused.
+# TOOLS (environment): the tools, in order (seeds SEED+1.. follow it); default the eight
+# development tools. The held-out ones: TOOLS="nut-screwdriver flat-brush".
 set -euo pipefail
 seed=${1:-7000}; out=${2:-/tmp/motion-eval}; count=${3:-2}
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -17,7 +19,8 @@ if [ ! -x "$bin" ]; then
 fi
 mkdir -p "$out"
 i=0
-for tool in drill pencil flat-screwdriver screwdriver file allen-key machinist-hammer rubber-mallet; do
+tools=${TOOLS:-drill pencil flat-screwdriver screwdriver file allen-key machinist-hammer rubber-mallet}
+for tool in $tools; do
   i=$((i + 1)); d=$out/data-$tool; o=$out/run-$tool
   [ -f "$d/dataset.json" ] || "$bin" synth motion-tip --out "$d" --count "$count" --seed $((seed + i)) \
       --tool "$tool" --image-format jpg > /dev/null

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/test_util.h"
+#include "toolframe/dataset/hand.h"
 #include "toolframe/dataset/truth.h"
 #include "toolframe/motion_tip/eval.h"
 #include "toolframe/motion_tip/records.h"
@@ -71,6 +74,32 @@ TEST(MotionTipDetector, MissingImageIsAFailedRecordAndTheRunGoesOn) {
   EXPECT_NE(d[5].reason.find("00005.jpg"), std::string::npos) << d[5].reason;
   EXPECT_EQ(d[4].status, Status::kFailed);  // paired with 00005
   EXPECT_NE(d[10].status, Status::kFailed);
+}
+
+// dataset::RayToHandShapes' distance: the entry into a box at its near face, into a capsule
+// where the ray crosses its axis at right angles (exact there), +infinity past both. The geometry
+// as in the test below: the hand 0.5 m ahead, its x along the camera's -z, its z along the
+// camera's x. Exact up to double rounding (1e-12 m).
+TEST(MotionTipHand, RayEntersTheShapesAtTheirNearSurface) {
+  const Rigid3 camera_from_hand(
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY())),
+      Eigen::Vector3d(0, 0, 0.5));
+  dataset::HandShape box;
+  box.kind = dataset::HandShape::Kind::kBox;
+  box.a_m = {-0.05, -0.04, -0.01};  // the camera's z from 0.45 to 0.55
+  box.b_m = {0.05, 0.04, 0.01};
+  EXPECT_NEAR(dataset::RayToHandShapes(camera_from_hand, {0, 0, 1}, {box}, 0.0), 0.45, 1e-12);
+  EXPECT_NEAR(dataset::RayToHandShapes(camera_from_hand, {0, 0, 2}, {box}, 0.005), 0.445, 1e-12);
+  EXPECT_TRUE(std::isinf(dataset::RayToHandShapes(camera_from_hand, {0.1, 0, 1}, {box}, 0.0)));
+  dataset::HandShape capsule;  // the camera's x from -0.2 to 0.04 at depth 0.5, radius 3 cm
+  capsule.a_m = {0, 0, -0.2};
+  capsule.b_m = {0, 0, 0.04};
+  capsule.radius_m = 0.03;
+  EXPECT_NEAR(dataset::RayToHandShapes(camera_from_hand, {0, 0, 1}, {capsule}, 0.0), 0.47, 1e-9);
+  // Both: the nearer entry.
+  EXPECT_NEAR(dataset::RayToHandShapes(camera_from_hand, {0, 0, 1}, {capsule, box}, 0.0), 0.45,
+              1e-12);
+  EXPECT_TRUE(std::isinf(dataset::RayToHandShapes(camera_from_hand, {0, 0, -1}, {capsule}, 0.0)));
 }
 
 TEST(MotionTipHand, RayMeetsTheBoxAndTheCapsuleAndMissesBeside) {

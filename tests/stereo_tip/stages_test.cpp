@@ -367,5 +367,31 @@ TEST(Stages, TheExtensionsCorridorTakesTheBitsDisparityNotSgbms) {
   EXPECT_EQ(disparity(25, 27), 45.0f);  // beyond the steps' own 3 x 3
 }
 
+// Check i at the hand (BitEndsAtHand): a finger box 2 cm wide in x, 10 cm tall in y and 2 cm deep
+// around the hand's origin, the hand 0.5 m ahead with its axes the camera's; a bit along x whose
+// visible part ends at the box's side (the second point 5 mm from it, the ray just beyond the
+// second point entering the box grown by 5 mm), its tip 6 cm to the side. The thresholds (5 mm,
+// 2 cm, 20 degrees) are the function's; the geometry is placed well inside or outside them.
+TEST(Stages, ABitEndsAtTheHandWhenTheRayBeyondItMeetsTheHandAndTheTipsDoesNot) {
+  std::vector<dataset::HandShape> hand(1);
+  hand[0].kind = dataset::HandShape::Kind::kBox;
+  hand[0].a_m = {-0.01, -0.05, -0.01};
+  hand[0].b_m = {0.01, 0.05, 0.01};
+  const auto at = [](double z) { return Rigid3(Eigen::Quaterniond::Identity(), {0, 0, z}); };
+  const Eigen::Vector3d second(0.015, 0, 0.5), beyond(0.012, 0, 0.5), tip(0.06, 0, 0.5);
+  EXPECT_TRUE(BitEndsAtHand(at(0.5), hand, beyond, second.norm(), tip, 90.0));
+  // The hand in front of the bit (it hides the rest of it): still the bit's end.
+  EXPECT_TRUE(BitEndsAtHand(at(0.4), hand, beyond, second.norm(), tip, 90.0));
+  // Along the rows, no hand, the hand 10 cm behind the bit, or the ray beyond missing it: no.
+  EXPECT_FALSE(BitEndsAtHand(at(0.5), hand, beyond, second.norm(), tip, 10.0));
+  EXPECT_FALSE(BitEndsAtHand(at(0.5), {}, beyond, second.norm(), tip, 90.0));
+  EXPECT_FALSE(BitEndsAtHand(at(0.6), hand, beyond, second.norm(), tip, 90.0));
+  EXPECT_FALSE(
+      BitEndsAtHand(at(0.5), hand, Eigen::Vector3d(0.03, 0, 0.5), second.norm(), tip, 90.0));
+  // A "bit" whose tip lies on the hand (a finger ending at the palm): no.
+  EXPECT_FALSE(
+      BitEndsAtHand(at(0.5), hand, beyond, second.norm(), Eigen::Vector3d(0, 0.03, 0.52), 90.0));
+}
+
 }  // namespace
 }  // namespace toolframe::stereo_tip

@@ -36,7 +36,8 @@ MotionTipOptions SmallMotion(const std::string& tool, std::uint64_t seed) {
 }
 
 TEST(SynthMotionTip, TruthHoldsThroughTheLoaderForTheDrillAndAMesh) {
-  for (const std::string tool : {"drill", "screwdriver", "drill+orbit"}) {
+  for (const std::string tool :
+       {"drill", "screwdriver", "drill+orbit", "nut-screwdriver", "flat-brush"}) {
     TempDir tmp;
     const fs::path out = tmp.path() / "mt";
     MotionTipOptions options = SmallMotion(tool == "drill+orbit" ? "drill" : tool, 3);
@@ -100,6 +101,32 @@ TEST(SynthMotionTip, AMeshToolsTipIsTheCentreOfItsFarEnd) {
   // The end face's triangles are the tip part although their corners are 1.8 cm from its centre
   // (beyond the 1.5 cm radius): the triangle, not its vertices, is within it.
   EXPECT_FALSE(held.tip_part.indices.empty());
+}
+
+// The held-out flat brush: its tip is the centre of the bristles' straight end, the farthest
+// point of the brush along its axis (the middle strips are full length, the others up to 1.5 mm
+// shorter), its end's half-extent half the width, and the bristles are drawn in their own colours.
+TEST(SynthMotionTip, AFlatBrushsTipIsTheCentreOfItsBristlesEnd) {
+  const internal::HeldTool held = internal::FlatBrushTool(0.025);
+  const Eigen::Vector3d tip = held.tool_from_tip.translation;
+  // Exact geometry up to float rounding of the mesh (1e-6 m).
+  EXPECT_NEAR(tip.x(), 0.045, 1e-6);
+  EXPECT_NEAR(tip.y(), 0.0, 1e-6);
+  EXPECT_NEAR(tip.z(), 0.0, 1e-6);
+  EXPECT_NEAR(held.end_radius_m, 0.0125, 1e-12);
+  EXPECT_FALSE(held.tip_is_metal);
+  EXPECT_NEAR(held.tool_from_tip.RotationMatrix().col(2).x(), 1.0, 1e-9);  // z out of the tip
+  float farthest = -1.0f, nearest_tip = 1.0f;
+  bool ragged = false;  // some strip ends short of the tip
+  for (const Eigen::Vector3f& p : held.tip_part.positions) {
+    farthest = std::max(farthest, p.x());
+    nearest_tip = std::min(nearest_tip, p.x());
+    ragged = ragged || (p.x() > 0.04f && p.x() < 0.0449f);
+  }
+  for (const Eigen::Vector3f& p : held.body.positions) EXPECT_LT(p.x(), 0.03f);
+  EXPECT_NEAR(farthest, 0.045f, 1e-6f);
+  EXPECT_GE(nearest_tip, -1e-6f) << "the ferrule and handle are no tip part";
+  EXPECT_TRUE(ragged);
 }
 
 // A hammer (a handle along y, a head across it along x at the far end, a blunt face at -x and a

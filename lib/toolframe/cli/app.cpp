@@ -243,6 +243,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
                                     "Check i: the two points at least this many bit lengths apart");
   stereo_tip_detect_cmd->add_option("--max-length-fraction", so.max_length_fraction,
                                     "Check i: the two points at most this many bit lengths apart");
+  stereo_tip_detect_cmd->add_option(
+      "--min-length-fraction-at-hand", so.min_length_fraction_at_hand,
+      "Check i's lower bound where the visible bit ends at the robot's hand (robot.hand_shapes; "
+      "<= 0: off)");
   bool region_widths = false;
   stereo_tip_detect_cmd->add_flag(
       "--region-widths", region_widths,
@@ -576,7 +580,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   motion_tip_cmd->add_option("--fps", mt.fps, "Frame rate");
   motion_tip_cmd->add_option("--tool", mt.tool,
                              "drill, pencil, flat-screwdriver (procedural); screwdriver, file, "
-                             "allen-key, machinist-hammer, rubber-mallet (meshes)");
+                             "allen-key, machinist-hammer, rubber-mallet (meshes); held out from "
+                             "development: nut-screwdriver (mesh), flat-brush (procedural)");
   motion_tip_cmd->add_option("--grasp-range-deg", mt.grasp_range_deg, "Grasp rotation, uniform +-");
   motion_tip_cmd->add_option("--width", mt.width_px, "Image width, px");
   motion_tip_cmd->add_option("--height", mt.height_px, "Image height, px");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <filesystem>
 #include <functional>
@@ -16,6 +17,7 @@
 #include "toolframe/core/atomic_file.h"
 #include "toolframe/core/error.h"
 #include "toolframe/core/parallel.h"
+#include "toolframe/dataset/hand.h"
 #include "toolframe/dataset/images.h"
 #include "toolframe/motion_tip/stages.h"
 
@@ -307,47 +309,8 @@ HandModel HandModelFor(const dataset::Manifest& manifest, const DetectorOptions&
 
 bool RayMeetsHand(const Rigid3& camera_from_hand, const Eigen::Vector3d& ray_in_camera,
                   const HandModel& hand) {
-  const Rigid3 hand_from_camera = camera_from_hand.Inverse();
-  const Eigen::Vector3d origin = hand_from_camera.translation;
-  const Eigen::Vector3d dir = (hand_from_camera.rotation * ray_in_camera).normalized();
-  for (const dataset::HandShape& shape : hand.shapes) {
-    if (shape.kind == dataset::HandShape::Kind::kBox) {
-      // Slab test against the box grown by the margin, in front of the camera (t >= 0).
-      double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
-      bool meets = true;
-      for (int k = 0; k < 3 && meets; ++k) {
-        const double lo = shape.a_m[k] - hand.margin_m, hi = shape.b_m[k] + hand.margin_m;
-        if (std::abs(dir[k]) < 1e-12) {
-          meets = origin[k] >= lo && origin[k] <= hi;
-        } else {
-          const double ta = (lo - origin[k]) / dir[k], tb = (hi - origin[k]) / dir[k];
-          t0 = std::max(t0, std::min(ta, tb));
-          t1 = std::min(t1, std::max(ta, tb));
-          meets = t0 <= t1;
-        }
-      }
-      if (meets) return true;
-    } else {
-      // The distance from the segment's point at s to the ray (t >= 0) is convex in s (the
-      // distance to a convex set along a line), so a ternary search finds its minimum.
-      auto distance = [&](double sp) {
-        const Eigen::Vector3d q = shape.a_m + (shape.b_m - shape.a_m) * sp - origin;
-        const double along = std::max(0.0, q.dot(dir));
-        return (q - along * dir).norm();
-      };
-      double lo = 0.0, hi = 1.0;
-      for (int it = 0; it < 60; ++it) {
-        const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
-        if (distance(m1) < distance(m2)) {
-          hi = m2;
-        } else {
-          lo = m1;
-        }
-      }
-      if (distance(0.5 * (lo + hi)) < shape.radius_m + hand.margin_m) return true;
-    }
-  }
-  return false;
+  return std::isfinite(
+      dataset::RayToHandShapes(camera_from_hand, ray_in_camera, hand.shapes, hand.margin_m));
 }
 
 const camera::PinholeCamera& CameraOf(const dataset::Dataset& data, const dataset::Frame& frame) {

@@ -189,7 +189,8 @@ SecondPoint LocateSecondPoint(const cv::Mat1b& contour, const DetectorOptions& o
 }
 
 Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame& frame,
-                      const DetectorOptions& o, const std::string& overlays_dir) {
+                      const std::vector<dataset::HandShape>& hand_shapes, const DetectorOptions& o,
+                      const std::string& overlays_dir) {
   Detection d;
   d.frame_id = frame.id;
   d.grasp = frame.grasp;
@@ -512,14 +513,33 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
     d.tip_in_camera = r1.transpose() * tip_axis;
     d.axis_in_camera = r1.transpose() * axis_rect;
 
+    // toolframe's: a bit whose visible part ends at the robot's own hand is checked against a
+    // lower bound of its own (BitEndsAtHand; the rays through the pixel 4 px beyond the second
+    // point and through the tip, in the raw camera frame).
+    if (o.min_length_fraction_at_hand > 0 && !hand_shapes.empty() && line) {
+      const Eigen::Vector2d beyond =
+          axis->tip_px + axis->direction * (second.distance_px + 4.0) + roi_origin;
+      const Eigen::Vector3d ray = rs.PointFromDisparity(
+          beyond.x(), beyond.y(), (*line)(0) + (*line)(1) * second.distance_px);
+      const double row_angle_deg =
+          std::atan2(std::abs(axis->direction.y()), std::abs(axis->direction.x())) * 180.0 / M_PI;
+      d.bit_ends_at_hand = ray.allFinite() && ray.z() > 0 &&
+                           BitEndsAtHand(frame.camera_from_hand, hand_shapes, r1.transpose() * ray,
+                                         p_second.norm(), r1.transpose() * p_tip, row_angle_deg);
+    }
     // Sanity checks (sec. 4.1).
     d.checks_passed = true;
-    if (bit_length > 0 && !plausible(d.measured_length_m)) {
+    const double min_fraction = d.bit_ends_at_hand
+                                    ? std::min(o.min_length_fraction, o.min_length_fraction_at_hand)
+                                    : o.min_length_fraction;
+    if (bit_length > 0 && !(d.measured_length_m >= min_fraction * bit_length &&
+                            d.measured_length_m <= o.max_length_fraction * bit_length)) {
       d.checks_passed = false;
       d.check_reason = "the two points are " + FormatFixed(d.measured_length_m * 1000, 1) +
-                       " mm apart, not within " + FormatFixed(o.min_length_fraction, 2) + ".." +
+                       " mm apart, not within " + FormatFixed(min_fraction, 2) + ".." +
                        FormatFixed(o.max_length_fraction, 2) + " of the " +
-                       FormatFixed(bit_length * 1000, 1) + " mm bit";
+                       FormatFixed(bit_length * 1000, 1) + " mm bit" +
+                       (d.bit_ends_at_hand ? " (its visible part ends at the hand)" : "");
     }
     // (iv, toolframe's) The bit is thin: the rectangle's width at the tip's depth at most
     // max_width_diameters times the dataset's tip_diameter_m (a drill without a bit has a chuck
@@ -691,6 +711,8 @@ std::string DetectorOptions::Problem() const {
     return "--depth-from: disparity or both-images";
   if (threads < 1 || threads > 256) return "--threads: in 1..256";
   if (levelset_max_iterations < 1) return "--levelset-max-iterations: must be >= 1";
+  if (!(min_length_fraction_at_hand < 1))
+    return "--min-length-fraction-at-hand: must be below 1 (<= 0: off)";
   return "";
 }
 
@@ -708,7 +730,8 @@ std::vector<Detection> DetectAll(const dataset::Dataset& dataset, const Detector
   std::vector<Detection> out(frames.size());
   // threads: at least 1 (0 means 1 here, as before; the option's documented default is 1).
   ParallelFor(frames.size(), std::max(1, options.threads), [&](std::size_t i) {
-    out[i] = DetectFrame(sources.at(frames[i]->sensor), *frames[i], options, overlays_dir);
+    out[i] = DetectFrame(sources.at(frames[i]->sensor), *frames[i], dataset.manifest().hand_shapes,
+                         options, overlays_dir);
   });
   return out;
 }

@@ -126,6 +126,10 @@ struct DetectorOptions {
   // Check i's bounds, fractions of the bit length (the paper's: 2/3 and 4/3).
   double min_length_fraction = 2.0 / 3.0;
   double max_length_fraction = 4.0 / 3.0;
+  // toolframe's: where the bit's visible part ends at the robot's own hand (the dataset's
+  // robot.hand_shapes; Detection::bit_ends_at_hand), the rest of it is hidden and check i's lower
+  // bound is this fraction instead (<= 0: the hand is not consulted; docs/stereo-tip.md).
+  double min_length_fraction_at_hand = 0.4;
   double reprojection_tolerance_px = 4.0;
   // toolframe's third check: beyond the tip along the axis nothing is nearer by more than this
   // (m); 0 disables it.
@@ -172,6 +176,7 @@ struct Detection {
   Eigen::Vector3d tip_in_camera = Eigen::Vector3d::Zero();
   Eigen::Vector3d axis_in_camera = Eigen::Vector3d::UnitZ();  // unit, out of the tip
   double measured_length_m = 0.0;  // between the tip and the second point
+  bool bit_ends_at_hand = false;   // the visible bit ends at the robot's hand (check i relaxed)
   std::optional<Rigid3> hand_from_tip;
   StageTimesMs times;
 };

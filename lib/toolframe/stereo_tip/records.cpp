@@ -61,6 +61,7 @@ nlohmann::ordered_json DetectionToJson(const Detection& d) {
     j["checks_passed"] = d.checks_passed;
     j["check_reason"] = d.check_reason;
     j["measured_length_m"] = d.measured_length_m;
+    j["bit_ends_at_hand"] = d.bit_ends_at_hand;
     j["tip_in_camera"] = Vec(d.tip_in_camera);
     j["axis_in_camera"] = Vec(d.axis_in_camera);
   }
@@ -107,6 +108,7 @@ Detection DetectionFromJson(const nlohmann::json& j, const std::string& file, st
     d.checks_passed = j.value("checks_passed", false);
     d.check_reason = j.value("check_reason", "");
     d.measured_length_m = j.value("measured_length_m", 0.0);
+    d.bit_ends_at_hand = j.value("bit_ends_at_hand", false);
     d.tip_in_camera = ReadVec<3>(j, "tip_in_camera", file, line);
     d.axis_in_camera = ReadVec<3>(j, "axis_in_camera", file, line);
   }

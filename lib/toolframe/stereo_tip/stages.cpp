@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "toolframe/core/numbers.h"
+#include "toolframe/dataset/hand.h"
 
 namespace toolframe::stereo_tip {
 namespace {
@@ -839,6 +840,17 @@ void DrawExtension(const BitExtension& extension, int reach_px, cv::Mat1b* conto
       (*disparity)(y, x) = static_cast<float>(nearest->z());
     }
   }
+}
+
+bool BitEndsAtHand(const Rigid3& camera_from_hand, const std::vector<dataset::HandShape>& hand,
+                   const Eigen::Vector3d& beyond_ray, double second_distance_m,
+                   const Eigen::Vector3d& tip_in_camera, double row_angle_deg) {
+  constexpr double kGrowM = 0.005, kBehindM = 0.02, kMinRowAngleDeg = 20.0;
+  if (hand.empty() || !(row_angle_deg >= kMinRowAngleDeg)) return false;
+  const double beyond = dataset::RayToHandShapes(camera_from_hand, beyond_ray, hand, kGrowM);
+  if (!(beyond <= second_distance_m + kBehindM)) return false;
+  const double tip = dataset::RayToHandShapes(camera_from_hand, tip_in_camera, hand, kGrowM);
+  return !(tip <= tip_in_camera.norm() + kBehindM);
 }
 
 }  // namespace toolframe::stereo_tip

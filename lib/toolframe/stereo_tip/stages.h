@@ -170,4 +170,18 @@ std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1
 void DrawExtension(const BitExtension& extension, int reach_px, cv::Mat1b* contour,
                    cv::Mat1f* disparity);
 
+// toolframe's, for check i: whether a bit's visible part ends at the robot's own hand, so that
+// the hand hides the rest of it (a tool held close to its tip: a screwdriver's shaft in front of
+// the fingers) and the measured length is only a lower bound of the bit's. All in the (raw) left
+// camera's frame: `beyond_ray` the ray through the pixel just beyond the second point along the
+// axis, `second_distance_m` the second point's distance from the camera, `tip_in_camera` the tip.
+// True when the ray beyond meets the hand's shapes (grown by 5 mm) no more than 2 cm behind the
+// second point, the tip's own ray does not (a finger, elongated and ending at the palm, is no
+// bit), and the axis lies at least 20 degrees from the image rows (`row_angle_deg`; along them
+// the depth along the bit is unreliable, as for step 5d, and a shorter visible part makes its
+// direction worse). docs/stereo-tip.md, "Check i at the hand".
+bool BitEndsAtHand(const Rigid3& camera_from_hand, const std::vector<dataset::HandShape>& hand,
+                   const Eigen::Vector3d& beyond_ray, double second_distance_m,
+                   const Eigen::Vector3d& tip_in_camera, double row_angle_deg);
+
 }  // namespace toolframe::stereo_tip

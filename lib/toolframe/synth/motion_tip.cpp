@@ -33,11 +33,12 @@ std::string MotionTipOptions::Problem() const {
     return "--count: need at least one sequence (or --demonstrations)";
   if (frames < 2 || frames > 100000) return "--frames: must be in 2..100000";
   if (!(fps > 0.0 && fps <= 1000.0)) return "--fps: must be in (0, 1000]";
-  static const char* kTools[] = {"drill", "pencil",    "flat-screwdriver", "screwdriver",
-                                 "file",  "allen-key", "machinist-hammer", "rubber-mallet"};
+  static const char* kTools[] = {
+      "drill",     "pencil",           "flat-screwdriver", "screwdriver",     "file",
+      "allen-key", "machinist-hammer", "rubber-mallet",    "nut-screwdriver", "flat-brush"};
   if (std::find(std::begin(kTools), std::end(kTools), tool) == std::end(kTools)) {
     return "--tool: one of drill, pencil, flat-screwdriver, screwdriver, file, allen-key, "
-           "machinist-hammer, rubber-mallet";
+           "machinist-hammer, rubber-mallet, nut-screwdriver, flat-brush";
   }
   if (!(grasp_range_deg >= 0.0 && grasp_range_deg <= 30.0))
     return "--grasp-range-deg: must be in [0, 30]";
@@ -56,12 +57,23 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
   const Assets assets = LoadAssets(options.assets_dir);
   HeldTool held = options.tool == "pencil"             ? PencilTool(0.17, 0.0074)
                   : options.tool == "flat-screwdriver" ? ScrewdriverTool(0.1, 0.006)
+                  : options.tool == "flat-brush"       ? FlatBrushTool(0.025)
                                                        : DrillTool(0.07, 0.006);
   for (std::size_t i = 0; i < assets.clutter_names.size(); ++i) {
     if (assets.clutter_names[i] == options.tool) {
       held = MeshTool(assets.clutter_meshes[i],
                       options.tool == "machinist-hammer" || options.tool == "rubber-mallet");
     }
+  }
+  // The held-out tools (flat-brush above, nut-screwdriver here) were added after the detector's
+  // development, to measure it on tools it was never tuned on; they are no clutter, so that the
+  // other tools' datasets stay as they were.
+  if (options.tool == "nut-screwdriver") {
+    render::MeshLoadOptions mm;
+    mm.scale_to_m = 0.001;
+    const fs::path dir = options.assets_dir.empty() ? DefaultAssetsDir() : options.assets_dir;
+    held = MeshTool(
+        render::LoadMesh(dir / "utias-workshop-tools" / "nut-screwdriver" / "mesh.ply", mm), false);
   }
   const render::Intrinsics k =
       CentredIntrinsics(options.width_px, options.height_px, options.focal_px);
@@ -216,10 +228,10 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
       for (DrawItem& item : items)
         item.camera_from_object = camera_from_world * item.camera_from_object;
       items.push_back({body, camera_from_hand * hand_from_tool, tool_material, kLabelToolBody});
-      // A hammer's ends are drawn as the rest of its head (the mesh's colours); another tool's
-      // tip part as a metal blade, bit or point.
+      // A hammer's ends and a brush's bristles are drawn as the rest of the tool (the mesh's
+      // colours); another tool's tip part as a metal blade, bit or point.
       items.push_back({tip_part, camera_from_hand * hand_from_tool,
-                       held.other_tips.empty() ? metal : tool_material, kLabelTip});
+                       held.tip_is_metal ? metal : tool_material, kLabelTip});
       items.push_back(
           {demonstration ? human_hand : hand, camera_from_hand, Material{}, kLabelHand});
       render::RenderedView view = renderer.Render(k, items, lighting);

@@ -24,7 +24,8 @@ struct MotionTipOptions {
   // "drill" (procedural, bit as the tip part), "pencil" (procedural, 17 cm, sharpened),
   // "flat-screwdriver" (procedural, a 10 cm shaft) or a workshop-tool mesh: "screwdriver", "file",
   // "allen-key", "machinist-hammer", "rubber-mallet" (held along its longest side; the tip is
-  // its farthest point from the hand along that side).
+  // its farthest point from the hand along that side). Held out from the detector's development
+  // (added 2026-12-25): "nut-screwdriver" (mesh) and "flat-brush" (procedural, 25 mm).
   std::string tool = "drill";
   double grasp_range_deg = 13.0;  // grasp rotation about the handle, uniform +-
   int width_px = 640;

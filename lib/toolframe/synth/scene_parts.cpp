@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
@@ -498,6 +499,7 @@ HeldTool MeshTool(const TriangleMesh& mesh, bool tip_at_thick_end) {
   const Eigen::Vector3d grasp = centre - a * (0.15 * length);
   HeldTool held = HoldAlong(mesh, tip, a, grasp, other_tips, end_radius);
   held.end_radius_m = end_radius;
+  held.tip_is_metal = !tip_at_thick_end;
   return held;
 }
 
@@ -569,6 +571,79 @@ HeldTool PencilTool(double length_m, double diameter_m) {
   HeldTool held = MeshToolWithTip(m, {cone, 0, 0}, Eigen::Vector3d::UnitX());
   held.tip_length_m = cone;
   held.tip_diameter_m = diameter_m;
+  return held;
+}
+
+namespace {
+
+// A block from x = 0 to x = length whose cross-section, centred on (y0, 0), narrows linearly from
+// w0 x t0 (y by z) to w1 x t1; flat-shaded, four vertices per face, painted `rgb`.
+TriangleMesh TaperedBlock(double length, double y0, double w0, double t0, double w1, double t1,
+                          const Eigen::Vector3f& rgb) {
+  const auto corner = [&](int end, int sy, int sz) {
+    const double w = end ? w1 : w0, t = end ? t1 : t0;
+    return Eigen::Vector3f(static_cast<float>(end * length), static_cast<float>(y0 + sy * 0.5 * w),
+                           static_cast<float>(sz * 0.5 * t));
+  };
+  const Eigen::Vector3f centre(static_cast<float>(0.5 * length), static_cast<float>(y0), 0.0f);
+  const std::array<std::array<Eigen::Vector3f, 4>, 6> faces = {{
+      {corner(0, -1, -1), corner(0, 1, -1), corner(0, 1, 1), corner(0, -1, 1)},
+      {corner(1, -1, -1), corner(1, 1, -1), corner(1, 1, 1), corner(1, -1, 1)},
+      {corner(0, -1, -1), corner(1, -1, -1), corner(1, -1, 1), corner(0, -1, 1)},
+      {corner(0, 1, -1), corner(1, 1, -1), corner(1, 1, 1), corner(0, 1, 1)},
+      {corner(0, -1, -1), corner(1, -1, -1), corner(1, 1, -1), corner(0, 1, -1)},
+      {corner(0, -1, 1), corner(1, -1, 1), corner(1, 1, 1), corner(0, 1, 1)},
+  }};
+  TriangleMesh m;
+  for (std::array<Eigen::Vector3f, 4> q : faces) {
+    Eigen::Vector3f n = (q[1] - q[0]).cross(q[2] - q[0]).normalized();
+    const Eigen::Vector3f mid = 0.25f * (q[0] + q[1] + q[2] + q[3]);
+    if (n.dot(mid - centre) < 0) {  // counter-clockwise seen from outside
+      std::swap(q[1], q[3]);
+      n = -n;
+    }
+    const auto base = static_cast<std::uint32_t>(m.positions.size());
+    for (const Eigen::Vector3f& v : q) {
+      m.positions.push_back(v);
+      m.normals.push_back(n);
+      m.colors.push_back(rgb);
+    }
+    for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) m.indices.push_back(base + i);
+  }
+  return m;
+}
+
+}  // namespace
+
+HeldTool FlatBrushTool(double bristle_width_m) {
+  const Rigid3 along_x(Aa(kPi / 2, Eigen::Vector3d::UnitY()), Eigen::Vector3d::Zero());  // z -> x
+  const double ferrule = 0.025, bristles = 0.045;
+  TriangleMesh m = render::Transformed(render::MakeCylinder(0.0075, 0.12, 16),
+                                       along_x * Translation({0, 0, -(ferrule + 0.12)}));
+  render::Paint(&m, {0.62f, 0.38f, 0.2f});
+  TriangleMesh band =
+      render::Transformed(render::MakeBox({ferrule, bristle_width_m + 0.002, 0.011}),
+                          Translation({-0.5 * ferrule, 0, 0}));
+  render::Paint(&band, {0.74f, 0.73f, 0.7f});
+  render::Append(&m, band);
+  // Strips of bristles across the width: shades and lengths jittered by a fixed generator (the
+  // same brush in every dataset), the middle strips full length so that the tip is the end's
+  // centre.
+  constexpr int kStrips = 10;
+  Random jitter(20261225);
+  const double strip = bristle_width_m / kStrips;
+  for (int i = 0; i < kStrips; ++i) {
+    const double y = -0.5 * bristle_width_m + (i + 0.5) * strip;
+    const bool middle = i == kStrips / 2 - 1 || i == kStrips / 2;
+    const double length = middle ? bristles : bristles - jitter.Uniform(0.0, 0.0015);
+    const float shade = static_cast<float>(jitter.Uniform(0.8, 1.2));
+    render::Append(&m, TaperedBlock(length, y, strip, 0.0095, strip, 0.003,
+                                    shade * Eigen::Vector3f(0.32f, 0.24f, 0.16f)));
+  }
+  HeldTool held = MeshToolWithTip(m, {bristles, 0, 0}, Eigen::Vector3d::UnitX());
+  held.tip_length_m = bristles;
+  held.end_radius_m = 0.5 * bristle_width_m;
+  held.tip_is_metal = false;
   return held;
 }
 

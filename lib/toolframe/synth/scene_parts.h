@@ -60,6 +60,9 @@ struct HeldTool {
     double end_radius_m = 0.0;
   };
   std::vector<OtherTip> other_tips;
+  // false: the tip part is drawn in the tool's own material (a hammer's head, a brush's
+  // bristles), not as metal.
+  bool tip_is_metal = true;
 };
 // hand_from_tool for a grasp turned by `angle` about the grasp axis and shifted by `jitter`.
 Rigid3 HandFromTool(const HeldTool& tool, double angle_rad, const Eigen::Vector3d& jitter_m);
@@ -81,6 +84,11 @@ HeldTool MeshToolWithTip(const render::TriangleMesh& mesh, const Eigen::Vector3d
 // sharpened), tip along +x.
 HeldTool ScrewdriverTool(double shaft_length_m, double shaft_diameter_m);
 HeldTool PencilTool(double length_m, double diameter_m);
+// Procedural flat paint brush, tip along +x: a round wooden handle, a metal ferrule and a block of
+// bristles `bristle_width_m` wide and 45 mm long, thinning from 9.5 to 3 mm towards a slightly
+// ragged straight end (strips of bristles of jittered length and shade). The tip is the end's
+// centre; `end_radius_m` half the width.
+HeldTool FlatBrushTool(double bristle_width_m);
 
 struct Assets {
   std::vector<render::TriangleMesh> clutter_meshes;  // the UTIAS workshop tools, metres
