@@ -393,5 +393,39 @@ TEST(Stages, ABitEndsAtTheHandWhenTheRayBeyondItMeetsTheHandAndTheTipsDoesNot) {
       BitEndsAtHand(at(0.5), hand, beyond, second.norm(), Eigen::Vector3d(0, 0.03, 0.52), 90.0));
 }
 
+// DropHandPixels: a rectified rig (f 600 px, centre (320, 240), baseline 0.1 m: z = 60 / d) and a
+// hand box 4 cm square, its near face at z = 0.5 m, seen from straight ahead. A window of matched
+// points at the hand's depth loses those on the box's image and keeps those beside it; matched
+// points 5 cm in front of it (a tool before the fingers) are all kept. The box's image edge at
+// z = 0.495 (the 5 mm margin) is 0.025 / 0.495 * 600 = 30.3 px from the centre: the pixels tested
+// lie 5 px inside and outside it.
+TEST(Stages, DropHandPixelsDropsThePointsOnTheHandAndKeepsThoseInFrontOfIt) {
+  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
+  q(0, 0) = q(1, 1) = 1;
+  q(0, 3) = -320;
+  q(1, 3) = -240;
+  q(2, 3) = 600;
+  q(3, 2) = 10;  // -1 / T_x with T_x = -0.1 m
+  std::vector<dataset::HandShape> hand(1);
+  hand[0].kind = dataset::HandShape::Kind::kBox;
+  hand[0].a_m = {-0.02, -0.02, 0.0};
+  hand[0].b_m = {0.02, 0.02, 0.02};
+  const Rigid3 camera_from_hand(Eigen::Quaterniond::Identity(), {0, 0, 0.5});
+  const cv::Point origin(220, 140);  // a 200 x 200 window centred on the image's centre
+  cv::Mat1f at_hand(200, 200, static_cast<float>(60.0 / 0.5));
+  const int dropped =
+      DropHandPixels(q, Eigen::Matrix3d::Identity(), origin, camera_from_hand, hand, &at_hand);
+  EXPECT_TRUE(std::isnan(at_hand(100, 100)));        // the centre
+  EXPECT_TRUE(std::isnan(at_hand(100, 100 + 25)));   // 25 px out: on the box
+  EXPECT_FALSE(std::isnan(at_hand(100, 100 + 35)));  // 35 px out: beside it
+  EXPECT_FALSE(std::isnan(at_hand(0, 0)));
+  // About the box's image, 61 px square (3721), up to the pixels on its edge.
+  EXPECT_GT(dropped, 3400);
+  EXPECT_LT(dropped, 4000);
+  cv::Mat1f in_front(200, 200, static_cast<float>(60.0 / 0.45));
+  EXPECT_EQ(
+      DropHandPixels(q, Eigen::Matrix3d::Identity(), origin, camera_from_hand, hand, &in_front), 0);
+}
+
 }  // namespace
 }  // namespace toolframe::stereo_tip

@@ -247,6 +247,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       "--min-length-fraction-at-hand", so.min_length_fraction_at_hand,
       "Check i's lower bound where the visible bit ends at the robot's hand (robot.hand_shapes; "
       "<= 0: off)");
+  bool keep_hand_pixels = false;
+  stereo_tip_detect_cmd->add_flag("--keep-hand-pixels", keep_hand_pixels,
+                                  "Keep the matched points on the robot's hand (robot.hand_shapes) "
+                                  "in the segmentation (default: dropped)");
   bool region_widths = false;
   stereo_tip_detect_cmd->add_flag(
       "--region-widths", region_widths,
@@ -678,6 +682,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
       so.levelset = with_levelset;
       so.extend_bit = !no_extension;
       so.image_trimmed_width = !region_widths;
+      so.drop_hand_pixels = !keep_hand_pixels;
       so.refine_right_axis = !raw_right_axis;
       so.centre_line_axis = !longest_line;
       so.disparity.three_way = !sgbm_five_way;

@@ -260,6 +260,9 @@ Detection DetectFrame(const dataset::StereoSource& source, const dataset::Frame&
       for (float& v : gated)
         if (!(v >= d_far && v <= d_max)) v = std::numeric_limits<float>::quiet_NaN();
     }
+    // toolframe's: the robot's own hand is no tool (DropHandPixels; --keep-hand-pixels for off).
+    if (o.drop_hand_pixels && !hand_shapes.empty())
+      DropHandPixels(rs.Q, r1, roi.tl(), frame.camera_from_hand, hand_shapes, &gated);
     int count = 0;
     const cv::Mat1i labels = SegmentByDepth(gated, o.depth_jump_px, o.depth_gap_px, &count);
     if (!o.debug_dir.empty()) {

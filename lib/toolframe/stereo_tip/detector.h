@@ -130,6 +130,10 @@ struct DetectorOptions {
   // robot.hand_shapes; Detection::bit_ends_at_hand), the rest of it is hidden and check i's lower
   // bound is this fraction instead (<= 0: the hand is not consulted; docs/stereo-tip.md).
   double min_length_fraction_at_hand = 0.4;
+  // toolframe's: the matched points on the robot's hand (robot.hand_shapes) dropped before the
+  // segmentation, so that a tool held against the fingers does not merge with them
+  // (DropHandPixels; docs/stereo-tip.md).
+  bool drop_hand_pixels = true;
   double reprojection_tolerance_px = 4.0;
   // toolframe's third check: beyond the tip along the axis nothing is nearer by more than this
   // (m); 0 disables it.

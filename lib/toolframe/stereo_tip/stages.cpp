@@ -842,6 +842,65 @@ void DrawExtension(const BitExtension& extension, int reach_px, cv::Mat1b* conto
   }
 }
 
+int DropHandPixels(const Eigen::Matrix4d& Q, const Eigen::Matrix3d& rectified_from_camera,
+                   const cv::Point& origin, const Rigid3& camera_from_hand,
+                   const std::vector<dataset::HandShape>& hand, cv::Mat1f* disparity) {
+  constexpr double kGrowM = 0.005, kOnHandM = 0.01;
+  cv::Mat1f& map = *disparity;
+  const cv::Rect window(0, 0, map.cols, map.rows);
+  const double f = Q(2, 3), cx = -Q(0, 3), cy = -Q(1, 3);
+  // The pixels to test: the union of the shapes' projected bounds, in window coordinates.
+  cv::Rect area;
+  for (const dataset::HandShape& shape : hand) {
+    cv::Rect bounds = window;
+    if (shape.kind == dataset::HandShape::Kind::kBox) {
+      double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+      bool in_front = true;
+      for (int c = 0; c < 8 && in_front; ++c) {
+        // The box grown by the margin, as the ray test grows it.
+        const Eigen::Vector3d lo = shape.a_m.array() - kGrowM, hi = shape.b_m.array() + kGrowM;
+        const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(),
+                                     (c & 4) ? hi.z() : lo.z());
+        const Eigen::Vector3d q = rectified_from_camera * (camera_from_hand * corner);
+        in_front = q.z() > 0.01;
+        const double u = f * q.x() / q.z() + cx, v = f * q.y() / q.z() + cy;
+        x0 = std::min(x0, u);
+        y0 = std::min(y0, v);
+        x1 = std::max(x1, u);
+        y1 = std::max(y1, v);
+      }
+      if (in_front) {
+        // Grown by 2 px for rounding.
+        bounds = cv::Rect(static_cast<int>(std::floor(x0)) - origin.x - 2,
+                          static_cast<int>(std::floor(y0)) - origin.y - 2,
+                          static_cast<int>(std::ceil(x1 - x0)) + 5,
+                          static_cast<int>(std::ceil(y1 - y0)) + 5) &
+                 window;
+      }
+    }
+    area = area.area() == 0 ? bounds : (area | bounds);
+  }
+  const Eigen::Matrix3d camera_from_rectified = rectified_from_camera.transpose();
+  int dropped = 0;
+  for (int y = area.y; y < area.y + area.height; ++y) {
+    for (int x = area.x; x < area.x + area.width; ++x) {
+      float& d = map(y, x);
+      if (!std::isfinite(d)) continue;
+      const Eigen::Vector4d h = Q * Eigen::Vector4d(x + origin.x, y + origin.y, d, 1.0);
+      if (!(h.w() > 0)) continue;
+      const Eigen::Vector3d p = h.head<3>() / h.w();
+      if (!(p.z() > 0)) continue;
+      const double enter =
+          dataset::RayToHandShapes(camera_from_hand, camera_from_rectified * p, hand, kGrowM);
+      if (p.norm() >= enter - kOnHandM) {
+        d = std::numeric_limits<float>::quiet_NaN();
+        ++dropped;
+      }
+    }
+  }
+  return dropped;
+}
+
 bool BitEndsAtHand(const Rigid3& camera_from_hand, const std::vector<dataset::HandShape>& hand,
                    const Eigen::Vector3d& beyond_ray, double second_distance_m,
                    const Eigen::Vector3d& tip_in_camera, double row_angle_deg) {

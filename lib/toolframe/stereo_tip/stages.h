@@ -170,6 +170,17 @@ std::optional<BitExtension> ExtendAlongBit(const cv::Mat1b& left, const cv::Mat1
 void DrawExtension(const BitExtension& extension, int reach_px, cv::Mat1b* contour,
                    cv::Mat1f* disparity);
 
+// toolframe's, before step 2: the robot's own hand is no tool. Every matched point of a window's
+// disparity map (`disparity`, its top-left pixel at `origin` in the rectified left image) that lies
+// on the hand's shapes, at or behind where its ray enters them (grown by 5 mm) less 1 cm, is set to
+// NaN; a tool held against the fingers then no longer merges with them in the segmentation. `Q`
+// the rectified pair's disparity-to-depth matrix (fx = fy), `rectified_from_camera` R1. Only the
+// pixels within the boxes' projected bounds are tested (a capsule, or a box reaching behind the
+// camera: the whole window). Returns how many were dropped. docs/stereo-tip.md, "Held-out tool".
+int DropHandPixels(const Eigen::Matrix4d& Q, const Eigen::Matrix3d& rectified_from_camera,
+                   const cv::Point& origin, const Rigid3& camera_from_hand,
+                   const std::vector<dataset::HandShape>& hand, cv::Mat1f* disparity);
+
 // toolframe's, for check i: whether a bit's visible part ends at the robot's own hand, so that
 // the hand hides the rest of it (a tool held close to its tip: a screwdriver's shaft in front of
 // the fingers) and the measured length is only a lower bound of the bit's. All in the (raw) left
