@@ -67,7 +67,16 @@ nlohmann::json Config(const stereo_tip::DetectorOptions& o) {
           {"reprojection_tolerance_px", o.reprojection_tolerance_px},
           {"axis_tolerance_deg", o.axis_tolerance_deg},
           {"occlusion_margin_m", o.occlusion_margin_m},
-          {"max_width_diameters", o.max_width_diameters}};
+          {"max_width_diameters", o.max_width_diameters},
+          {"min_length_fraction", o.min_length_fraction},
+          {"max_length_fraction", o.max_length_fraction},
+          {"min_length_fraction_at_hand", o.min_length_fraction_at_hand},
+          {"drop_hand_pixels", o.drop_hand_pixels},
+          {"image_trimmed_width", o.image_trimmed_width},
+          {"axis_walk_tolerance_px", o.axis_walk_tolerance_px},
+          {"axis_walk_min_row_angle_deg", o.axis_walk_min_row_angle_deg},
+          {"refine_right_axis", o.refine_right_axis},
+          {"border_margin_px", o.border_margin_px}};
 }
 
 }  // namespace
