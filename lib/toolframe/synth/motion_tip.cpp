@@ -68,13 +68,8 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
   // The held-out tools (flat-brush above, nut-screwdriver here) were added after the detector's
   // development, to measure it on tools it was never tuned on; they are no clutter, so that the
   // other tools' datasets stay as they were.
-  if (options.tool == "nut-screwdriver") {
-    render::MeshLoadOptions mm;
-    mm.scale_to_m = 0.001;
-    const fs::path dir = options.assets_dir.empty() ? DefaultAssetsDir() : options.assets_dir;
-    held = MeshTool(
-        render::LoadMesh(dir / "utias-workshop-tools" / "nut-screwdriver" / "mesh.ply", mm), false);
-  }
+  if (options.tool == "nut-screwdriver")
+    held = MeshTool(LoadWorkshopMesh(options.assets_dir, "nut-screwdriver"), false);
   const render::Intrinsics k =
       CentredIntrinsics(options.width_px, options.height_px, options.focal_px);
   render::Renderer renderer(k.width_px, k.height_px);
@@ -295,10 +290,7 @@ SynthSummary WriteMotionTipDataset(const MotionTipOptions& options, const fs::pa
           " (toolframe synth motion-tip, seed " + std::to_string(options.seed) + ").");
   // The robot hand's body (toolframe's robot.hand_shapes extension): the detector ignores
   // candidates on its image, and the estimate's prior keeps the tip out of it.
-  nlohmann::ordered_json hand_shapes = nlohmann::ordered_json::array();
-  for (const auto& [lo, hi] : HandBoxes())
-    hand_shapes.push_back({{"type", "box"}, {"min_m", Vector(lo)}, {"max_m", Vector(hi)}});
-  manifest["robot"]["hand_shapes"] = hand_shapes;
+  manifest["robot"]["hand_shapes"] = HandShapesJson();
   manifest["tool"] = {{"name", options.tool}};
   manifest["sensors"] = {{"camera", {{"type", "mono"}, {"calibration", "calib/camera.yaml"}}}};
   manifest["frames"] = frames;

@@ -187,6 +187,13 @@ nlohmann::ordered_json Matrix(const Rigid3& t) {
 
 nlohmann::ordered_json Vector(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
+nlohmann::ordered_json HandShapesJson() {
+  nlohmann::ordered_json shapes = nlohmann::ordered_json::array();
+  for (const auto& [lo, hi] : HandBoxes())
+    shapes.push_back({{"type", "box"}, {"min_m", Vector(lo)}, {"max_m", Vector(hi)}});
+  return shapes;
+}
+
 void WriteImage(const fs::path& path, const std::vector<std::uint8_t>& rgb, int width, int height,
                 int jpeg_quality) {
   cv::Mat image(height, width, CV_8UC3, const_cast<std::uint8_t*>(rgb.data()));
@@ -647,15 +654,19 @@ HeldTool FlatBrushTool(double bristle_width_m) {
   return held;
 }
 
+TriangleMesh LoadWorkshopMesh(const fs::path& dir_or_empty, const std::string& name) {
+  const fs::path dir = dir_or_empty.empty() ? DefaultAssetsDir() : dir_or_empty;
+  render::MeshLoadOptions mm;
+  mm.scale_to_m = 0.001;
+  return render::LoadMesh(dir / "utias-workshop-tools" / name / "mesh.ply", mm);
+}
+
 Assets LoadAssets(const fs::path& dir_or_empty, bool with_photos) {
   const fs::path dir = dir_or_empty.empty() ? DefaultAssetsDir() : dir_or_empty;
   Assets assets;
-  render::MeshLoadOptions mm;
-  mm.scale_to_m = 0.001;
   for (const char* name :
        {"screwdriver", "allen-key", "file", "machinist-hammer", "rubber-mallet"}) {
-    assets.clutter_meshes.push_back(
-        render::LoadMesh(dir / "utias-workshop-tools" / name / "mesh.ply", mm));
+    assets.clutter_meshes.push_back(LoadWorkshopMesh(dir, name));
     assets.clutter_names.emplace_back(name);
   }
   if (!with_photos) return assets;

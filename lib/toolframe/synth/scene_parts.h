@@ -33,6 +33,8 @@ render::TriangleMesh Hand();
 // Hand()'s parts as axis-aligned boxes in H (min, max corners; the wrist's cylinder by its bounding
 // box): what a synthetic dataset writes as robot.hand_shapes.
 std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> HandBoxes();
+// HandBoxes() as the manifest's robot.hand_shapes array (boxes with min_m and max_m).
+nlohmann::ordered_json HandShapesJson();
 // A human demonstrator's hand and forearm (skin and sleeve colours), the same grip as Hand().
 render::TriangleMesh HumanHand();
 // hand_from_drill for a grasp: the handle centre at (0, 0, 0.045) in the hand (plus jitter), the
@@ -89,6 +91,10 @@ HeldTool PencilTool(double length_m, double diameter_m);
 // ragged straight end (strips of bristles of jittered length and shade). The tip is the end's
 // centre; `end_radius_m` half the width.
 HeldTool FlatBrushTool(double bristle_width_m);
+// A UTIAS workshop-tool mesh (millimetres) by name, scaled to metres, from `dir_or_empty`'s
+// utias-workshop-tools/<name>/mesh.ply (DefaultAssetsDir() when empty).
+render::TriangleMesh LoadWorkshopMesh(const std::filesystem::path& dir_or_empty,
+                                      const std::string& name);
 
 struct Assets {
   std::vector<render::TriangleMesh> clutter_meshes;  // the UTIAS workshop tools, metres

@@ -408,12 +408,9 @@ SynthSummary WriteStereoTipDataset(const StereoTipOptions& options, const fs::pa
     manifest["tool"]["tip_length_m"] = held.tip_length_m;
     manifest["tool"]["tip_diameter_m"] = held.tip_diameter_m;
   }
-  // The robot hand's body (toolframe's robot.hand_shapes extension): the detector's check i knows
-  // a bit that runs into the hand is partly hidden.
-  nlohmann::ordered_json hand_shapes = nlohmann::ordered_json::array();
-  for (const auto& [lo, hi] : HandBoxes())
-    hand_shapes.push_back({{"type", "box"}, {"min_m", Vector(lo)}, {"max_m", Vector(hi)}});
-  manifest["robot"]["hand_shapes"] = hand_shapes;
+  // The robot hand's body (toolframe's robot.hand_shapes extension): the detector drops its
+  // matched points and knows that a bit running into it is partly hidden (check i at the hand).
+  manifest["robot"]["hand_shapes"] = HandShapesJson();
   manifest["sensors"] = {{"stereo", {{"type", "stereo"}, {"calibration", "calib/stereo.yaml"}}}};
   manifest["frames"] = frames;
   nlohmann::ordered_json truth;
